@@ -216,3 +216,17 @@ def test_cli_accepts_negative_vector_components(tmp_path):
     assert res.returncode == 0, res.stderr
     first = np.array(out.read_text().splitlines()[1].split(","), dtype=float)
     assert first[1] == -33311472.2 and first[4] == -1885.1
+
+
+def test_accelerations_batch_equals_single_calls():
+    """Propagator.accelerations (N states in one call) equals N acceleration() calls, and its central term is μ/r²."""
+    prop = Propagator("2024-03-21T12:00:00Z", (0.0, 86400.0), FORCE_MODEL_PRESETS["full"])
+    t = np.array([0.0, 3600.0, 40000.0])
+    r, v = StationPoint().state_eme2000(prop.epoch, t)
+    batch = prop.accelerations(t, r, v, 4500.0)
+    for k in range(3):
+        assert np.array_equal(batch[k], prop.acceleration(t[k], r[k], v[k], 4500.0))
+    gm = 3.986004415e14
+    assert np.allclose(np.linalg.norm(batch, axis=1), gm / np.linalg.norm(r, axis=1) ** 2, rtol=1e-3)
+    with pytest.raises(ValueError, match="2 times, 3 positions"):
+        prop.accelerations(t[:2], r, v, 4500.0)

@@ -176,3 +176,36 @@ def test_tpm_delta_v_reduces_deviation_in_propagator(props, x0):
     # the realised cost (eq. 4 with propagated deviations) drops
     j = lambda m, d: d @ Q2 @ d + m[0] @ R2 @ m[0] + m[1] @ S2 @ m[1]
     assert j(m_dv, dv) < j(m_free, np.zeros(3))
+
+
+def test_velocity_columns_only(props, x0):
+    """columns="velocity" (what the target point method uses) gives the same ∂x/∂v0 from 7 spacecraft, not 13."""
+    prop = props["full"]
+    r0, v0 = x0
+    full = stm.stm_finite_difference(prop, r0, v0, 0.0, [T1, T2])
+    vel = stm.stm_finite_difference(prop, r0, v0, 0.0, [T1, T2], columns="velocity")
+    assert np.array_equal(vel.phi[:, :, 3:], full.phi[:, :, 3:])
+    assert np.all(np.isnan(vel.phi[:, :, :3]))
+    assert np.array_equal(vel.x_nominal, full.x_nominal)
+    with pytest.raises(ValueError, match="columns"):
+        stm.stm_finite_difference(prop, r0, v0, 0.0, [T1], columns="position")
+
+
+def test_looser_planning_tolerance_keeps_the_stm(x0):
+    """The target point method plans with rtol 1e-10, atol 1e-2 m (agents/tpm.py): its B blocks agree with the
+    default-tolerance ones to 1e-6 relative, and the free drift to 0.1 m after 0.35 d — far below the GPS fix's
+    own 0.05 m/s × 0.35 d ≈ 1.5 km prediction error."""
+    from dataclasses import replace
+
+    from geosk_env.dynamics.propagator import IntegratorSettings
+
+    r0, v0 = x0
+    ref_prop = Propagator(EPOCH, (0.0, T2 + 60.0), FORCE_MODEL_PRESETS["full"])
+    loose = replace(IntegratorSettings(), rtol=1e-10, atol_position_m=1e-2, atol_velocity_mps=1e-6)
+    loose_prop = Propagator(EPOCH, (0.0, T2 + 60.0), FORCE_MODEL_PRESETS["full"], integrator=loose)
+    a = stm.stm_finite_difference(ref_prop, r0, v0, 0.0, [T1, T2], columns="velocity")
+    b = stm.stm_finite_difference(loose_prop, r0, v0, 0.0, [T1, T2], columns="velocity")
+    for k in range(2):
+        bb_ref, bb = a.phi[k, :3, 3:], b.phi[k, :3, 3:]
+        assert np.max(np.abs(bb - bb_ref)) / np.max(np.abs(bb_ref)) < 1e-6
+    assert np.max(np.abs(a.x_nominal[:, :3] - b.x_nominal[:, :3])) < 0.1

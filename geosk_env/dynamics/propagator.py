@@ -429,18 +429,33 @@ class Propagator:
     def acceleration(self, t_s: float, r_eme2000_m, v_eme2000_mps, mass_kg: float,
                      thrust: ThrustArc | None = None) -> np.ndarray:
         """Total acceleration [m/s²] of this model at one state (for tests and inspection)."""
-        y = np.concatenate([np.asarray(r_eme2000_m, float), np.asarray(v_eme2000_mps, float), [float(mass_kg)]])
+        return self.accelerations(np.array([float(t_s)]), np.reshape(np.asarray(r_eme2000_m, float), (1, 3)),
+                                  np.reshape(np.asarray(v_eme2000_mps, float), (1, 3)), mass_kg, thrust)[0]
+
+    def accelerations(self, t_s, r_eme2000_m, v_eme2000_mps, mass_kg: float,
+                      thrust: ThrustArc | None = None) -> np.ndarray:
+        """Total accelerations (N, 3) [m/s²] at N states: times (N,) [TT s], positions and velocities (N, 3)."""
+        t = np.asarray(t_s, float).reshape(-1)
+        r = np.asarray(r_eme2000_m, float).reshape(-1, 3)
+        v = np.asarray(v_eme2000_mps, float).reshape(-1, 3)
+        if not (t.size == r.shape[0] == v.shape[0]):
+            raise ValueError(f"accelerations: {t.size} times, {r.shape[0]} positions, {v.shape[0]} velocities")
         v_work, w_work, scratch, _, _ = K._alloc_work(int(self._mi[K.MI_DEGREE]))
-        if self._mi[K.MI_ANY_STEP_EVAL]:
-            K.hold_step_bodies_nb(float(t_s), self._mi, self._mf, self.ephemeris.meta, self.ephemeris.coef,
-                                  self._bias, scratch)
-        dy = np.zeros(7)
         if thrust is None:
             tn, md, fr, d = 0.0, 0.0, 0, (0.0, 0.0, 0.0)
         else:
             tn, md, fr, d = thrust.thrust_n, thrust.thrust_n / (self.spacecraft.isp_s * G0_STANDARD), \
                 THRUST_FRAMES[thrust.frame], thrust.direction
-        K.rhs_nb(float(t_s), y, tn, md, fr, d[0], d[1], d[2], self._mi, self._mf, self._gcoef,
-                 self.frame_table.meta, self.frame_table.values, self.ephemeris.meta, self.ephemeris.coef,
-                 self.ephemeris.gm, self._bias, v_work, w_work, scratch, dy)
-        return dy[3:6].copy()
+        out = np.empty((t.size, 3))
+        y = np.empty(7)
+        dy = np.zeros(7)
+        for k in range(t.size):
+            if self._mi[K.MI_ANY_STEP_EVAL]:
+                K.hold_step_bodies_nb(float(t[k]), self._mi, self._mf, self.ephemeris.meta, self.ephemeris.coef,
+                                      self._bias, scratch)
+            y[0:3], y[3:6], y[6] = r[k], v[k], float(mass_kg)
+            K.rhs_nb(float(t[k]), y, tn, md, fr, d[0], d[1], d[2], self._mi, self._mf, self._gcoef,
+                     self.frame_table.meta, self.frame_table.values, self.ephemeris.meta, self.ephemeris.coef,
+                     self.ephemeris.gm, self._bias, v_work, w_work, scratch, dy)
+            out[k] = dy[3:6]
+        return out

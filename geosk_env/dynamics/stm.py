@@ -97,7 +97,7 @@ def _times(t, name: str) -> tuple[np.ndarray, bool]:
 
 def stm_finite_difference(prop, r0_eme2000_m, v0_eme2000_mps, t0_s: float, t_out_s, mass_kg: float | None = None,
                           dr_m: float = DEFAULT_DR_M, dv_mps: float = DEFAULT_DV_MPS,
-                          parallel: bool = False) -> FiniteDifferenceSTM:
+                          parallel: bool = False, columns: str = "all") -> FiniteDifferenceSTM:
     """Φ(t_out_s[i], t0_s) of ``prop``'s full force model by central differences of the propagator.
 
     Parameters
@@ -109,10 +109,14 @@ def stm_finite_difference(prop, r0_eme2000_m, v0_eme2000_mps, t0_s: float, t_out
     mass_kg : spacecraft mass, held fixed (only SRP depends on it); default ``prop.spacecraft.mass_kg``.
     dr_m, dv_mps : central-difference steps on position and velocity (see the module docstring sweep).
     parallel : split the 13-spacecraft batch over threads.
+    columns : ``"all"`` (Φ entire) or ``"velocity"`` — only the columns ∂x/∂v0 (blocks B and D; 7 spacecraft, about
+        half the cost; the columns ∂x/∂r0 of ``phi`` are then NaN). The target point method needs only B.
 
     One ``propagate_batch`` call, 13 spacecraft (nominal + 12 perturbed), no thrust. Returns a
     :class:`FiniteDifferenceSTM` with ``phi`` shaped (M, 6, 6) (M = 1 for a scalar ``t_out_s``).
     """
+    if columns not in ("all", "velocity"):
+        raise ValueError(f"columns must be 'all' or 'velocity', got {columns!r}")
     x0 = _state6(r0_eme2000_m, v0_eme2000_mps)
     t0 = float(t0_s)
     if not math.isfinite(t0):
@@ -127,20 +131,21 @@ def stm_finite_difference(prop, r0_eme2000_m, v0_eme2000_mps, t0_s: float, t_out
     if not (math.isfinite(m) and m > 0.0):
         raise ValueError(f"mass_kg must be finite and > 0, got {mass_kg!r}")
     steps = np.array([dr_m] * 3 + [dv_mps] * 3, dtype=float)
-    y0 = np.zeros((13, 7))
+    cols = list(range(6)) if columns == "all" else [3, 4, 5]
+    y0 = np.zeros((1 + 2 * len(cols), 7))
     y0[:, :6] = x0
     y0[:, 6] = m
-    for j in range(6):
-        y0[1 + 2 * j, j] += steps[j]
-        y0[2 + 2 * j, j] -= steps[j]
+    for i, j in enumerate(cols):
+        y0[1 + 2 * i, j] += steps[j]
+        y0[2 + 2 * i, j] -= steps[j]
     nb = y0.shape[0]
     t_end = float(t_out[-1])
     out, _ = prop.propagate_batch(y0, np.full(nb, t0), np.full(nb, t_end), t_out=np.tile(t_out, (nb, 1)),
                                   parallel=parallel)
-    x = out[:, :, :6]  # (13, M, 6)
-    phi = np.empty((t_out.size, 6, 6))
-    for j in range(6):
-        phi[:, :, j] = (x[1 + 2 * j] - x[2 + 2 * j]) / (2.0 * steps[j])
+    x = out[:, :, :6]  # (1 + 2·ncols, M, 6)
+    phi = np.full((t_out.size, 6, 6), np.nan)
+    for i, j in enumerate(cols):
+        phi[:, :, j] = (x[1 + 2 * i] - x[2 + 2 * i]) / (2.0 * steps[j])
     return FiniteDifferenceSTM(t0, t_out.copy(), phi, x[0].copy())
 
 
