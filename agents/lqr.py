@@ -82,6 +82,7 @@ GM_SUN, GM_MOON = 1.32712440018e20, 4.902800076e12
 D_SUN_MEAN, D_MOON_MEAN = 1.495978707e11, 3.844e8
 
 MODELS = ("cw", "ss")
+REFERENCES = ("station", "natural")
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -91,6 +92,19 @@ def ss_c(r_ref: float, j2: float = J2_EGM96, r_earth: float = R_EARTH_EGM96, i_r
     """Schweighart–Sedwick c = √(1 + 3J₂R_E²/(8r²)(1 + 3cos 2i)) (c = 1 for J₂ = 0)."""
     s = 3.0 * j2 * r_earth ** 2 / (8.0 * r_ref ** 2) * (1.0 + 3.0 * math.cos(2.0 * i_ref))
     return math.sqrt(1.0 + s)
+
+
+def natural_radius(omega: float, j2: float = 0.0, r_earth: float = R_EARTH_EGM96, mu: float = MU_EGM96) -> float:
+    """Radius of the equatorial circular orbit of angular rate ω under μ/r² + (3/2)J₂μR²/r⁴ (Newton iteration).
+
+    ω = 2π/sidereal day, J₂ = 0: the synchronous radius 42 164.17 km; with EGM96 J₂: 42 164.69 km.
+    """
+    r = (mu / omega ** 2) ** (1.0 / 3.0)
+    for _ in range(30):
+        f = omega ** 2 * r - mu / r ** 2 - 1.5 * j2 * mu * r_earth ** 2 / r ** 4
+        df = omega ** 2 + 2.0 * mu / r ** 3 + 6.0 * j2 * mu * r_earth ** 2 / r ** 5
+        r -= f / df
+    return float(r)
 
 
 def ss_matrices(omega: float, c: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -193,14 +207,18 @@ class LQRConfig:
     bias_walk_sigma_mps2: float = 1.0e-7   # observer: bias random walk per control step (1σ, per axis)
     min_sigma_m: float = 1.0               # floors on the GPS sigmas used by the observer (noise-free runs)
     min_sigma_mps: float = 1.0e-3
-    feedforward: bool = True               # cancel the modelled hover acceleration of the station point
+    feedforward: bool = True               # cancel the modelled hover acceleration of the reference point
+    reference: str = "station"             # "station": hold the station point (seed 002); "natural": the leader
+                                           # on the synchronous circular orbit of the model at the station longitude
 
     def __post_init__(self):
         if self.model not in MODELS:
             raise ValueError(f"unknown LQR model {self.model!r}; valid: {MODELS}")
+        if self.reference not in REFERENCES:
+            raise ValueError(f"unknown LQR reference {self.reference!r}; valid: {REFERENCES}")
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name in ("model",):
+            if f.name in ("model", "reference"):
                 continue
             if f.name in ("observer", "estimate_bias", "feedforward"):
                 if not isinstance(v, bool):
@@ -267,9 +285,17 @@ class LQRPolicy(Policy):
             self.k_seq = None
         self._build_observer()
         fm = self.env_config.force_model_resolved
-        r0, mu = self.station_radius_m, MU_EGM96
+        mu = MU_EGM96
+        j2_on = fm.degree >= 2
+        if cfg.reference == "natural":
+            r0 = natural_radius(cfg.omega_rad_s, cfg.j2 if j2_on else 0.0, cfg.r_earth_m, mu)
+        else:
+            r0 = self.station_radius_m
+        self.reference_radius_m = r0
+        # the reference point in the station RSW frame of the observations (same longitude, other radius)
+        self.x_ref = np.array([r0 - self.station_radius_m, 0.0, 0.0, 0.0, 0.0, 0.0])
         self.ff_radial = -(cfg.omega_rad_s ** 2 * r0 - mu / r0 ** 2)
-        if fm.degree >= 2:
+        if j2_on:
             self.ff_radial += 1.5 * cfg.j2 * mu * cfg.r_earth_m ** 2 / r0 ** 4
         self.ff_bodies = [(gm, d, col) for name, gm, d, col in (("sun", GM_SUN, D_SUN_MEAN, 8),
                                                                  ("moon", GM_MOON, D_MOON_MEAN, 11))
@@ -281,7 +307,7 @@ class LQRPolicy(Policy):
         if not self.cfg.feedforward:
             return u
         u[:, 0] = self.ff_radial
-        r = np.array([self.station_radius_m, 0.0, 0.0])
+        r = np.array([self.reference_radius_m, 0.0, 0.0])
         for gm, dist, col in self.ff_bodies:
             d = obs[:, col:col + 3] * dist
             rel = d - r
@@ -327,7 +353,7 @@ class LQRPolicy(Policy):
         return self.k
 
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        y = self.relative_state(obs)
+        y = self.relative_state(obs) - self.x_ref  # relative to the leader
         mass = self.mass_kg(obs)
         st = state.copy()
         n = self.n_obs

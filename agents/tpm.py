@@ -59,7 +59,7 @@ Per-row policy state (N, 7): step index k, next planning time [s], remaining arc
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -113,6 +113,10 @@ class TPMConfig:
     planning_force_model: Any = None    # None: the env's force model; or a preset name / ForceModel mapping
     stm_dr_m: float = DEFAULT_DR_M      # finite-difference steps of the STM
     stm_dv_mps: float = DEFAULT_DV_MPS
+    # Planning propagations (free drift of the fix + STM): tolerances looser than the env's truth model. The fix's
+    # own error (15 m, 0.05 m/s: ~1.5 km after 0.35 d) dwarfs the integration error (mm), at half the cost.
+    planning_rtol: float = 1.0e-10
+    planning_atol_m: float = 1.0e-2
 
     def __post_init__(self):
         s = object.__setattr__
@@ -126,7 +130,7 @@ class TPMConfig:
                 raise ValueError(f"TPM {name} must be 3 finite numbers >= 0, got {v!r}")
             s(self, name, arr)
         for name in ("dt_int1_days", "dt_int2_days", "dt1_days", "dt2_days", "dv_min_mps", "deadband_m",
-                     "stm_dr_m", "stm_dv_mps"):
+                     "stm_dr_m", "stm_dv_mps", "planning_rtol", "planning_atol_m"):
             zero_ok = name in ("dv_min_mps", "deadband_m")
             s(self, name, check_number(f"TPM {name}", getattr(self, name), positive=not zero_ok, nonnegative=zero_ok))
         if not self.dt2_days > self.dt1_days:
@@ -189,7 +193,9 @@ class TargetPointPolicy(Policy):
             fm = FORCE_MODEL_PRESETS[fm]
         n_steps = c.steps_per_episode if max_episode_steps is None else int(max_episode_steps)
         span_end = (n_steps + 2) * self.dt_s + cfg.dt2_days * DAY_S + 3600.0
-        self.prop = Propagator(c.epoch, (0.0, span_end), fm, c.spacecraft_model, c.integrator)
+        integ = replace(c.integrator, rtol=min(cfg.planning_rtol, 1e-6), atol_position_m=cfg.planning_atol_m,
+                        atol_velocity_mps=cfg.planning_atol_m * 1e-4)
+        self.prop = Propagator(c.epoch, (0.0, span_end), fm, c.spacecraft_model, integ)
         self.span_end_s = span_end
         self.station = StationPoint(c.station_lon_deg, c.station_lat_deg, c.station_radius_m)
         self._r_itrf = np.ascontiguousarray(self.station.r_itrf_m)
@@ -228,7 +234,7 @@ class TargetPointPolicy(Policy):
             return rec
         x = self.fix_eme2000(obs_row, t_s)
         fd = stm_finite_difference(self.prop, x[:3], x[3:], t_s, t_i, mass_kg=mass_kg, dr_m=cfg.stm_dr_m,
-                                   dv_mps=cfg.stm_dv_mps)
+                                   dv_mps=cfg.stm_dv_mps, columns="velocity")
         nom = self.station_state(t_i)
         d = fd.x_nominal[:, :3] - nom[:, :3]  # free drift − station, EME2000 (2, 3)
         rec["pred_dev_rsw"] = np.stack([rsw_basis(nom[k, :3], nom[k, 3:]) @ d[k] for k in range(2)])

@@ -1,19 +1,18 @@
-# LQR reference policy (agents/lqr.py: LQRConfig; unknown keys raise). Every key shown with its default.
+# LQR station keeping for the default GeoSK-v0 scenario (Next-ETS, 75 mN on 4500 kg, at 143°E; `evaluate.py --policy lqr`).
+# agents/lqr.py: LQRConfig; unknown keys raise. Keys not shown take the defaults of configs/lqr_seed002.yaml.
 #   from agents import LQRPolicy; policy = LQRPolicy(env.unwrapped.config, "configs/lqr.yaml")
-model: cw                       # cw (Clohessy-Wiltshire) | ss (Schweighart-Sedwick J2)
-omega_rad_s: 7.2921159e-5       # station angular rate, 2*pi / sidereal day
-j2: 1.0826266835531513e-3       # SS only: -sqrt(5) * C20 (EGM96, normalized C20 = -0.484165371736e-3)
-r_earth_m: 6378136.3            # SS only (EGM96)
-inclination_ref_deg: 0.0        # SS only
-position_sigma_m: 30.0          # Bryson's rule: Q = diag(1/sigma_pos^2 x3, 1/sigma_vel^2 x3)
-velocity_sigma_mps: 0.01
-accel_sigma_mps2: 1.0e-5        # R = I / sigma_acc^2, u = control acceleration [m/s^2]
-horizon_steps: 0                # 0: steady-state gain (solve_discrete_are); N > 0: finite-horizon recursion
-terminal_weight: 1.0            # finite horizon: S_N = terminal_weight * Q
-observer: true                  # constant-gain (steady-state Kalman) observer on the model, GPS sigmas from the env
-estimate_bias: true             # estimate and cancel a constant acceleration bias (integral action)
-process_accel_sigma_mps2: 2.0e-7
-bias_walk_sigma_mps2: 1.0e-7    # per control step
-min_sigma_m: 1.0                # floors on the GPS sigmas the observer uses (noise-free runs)
-min_sigma_mps: 1.0e-3
-feedforward: true              # cancel the modelled hover acceleration of the station point (central, J2, Sun, Moon)
+# Why these differ from the seed-002 tuning (measured, docs/baselines.md):
+# * reference: natural — the leader is the circular orbit that is synchronous in the model (42 164.69 km with J2),
+#   not the station point (42 165.75 km), whose hover costs 2.5e-5 m/s² radially: more than this thruster's
+#   1.7e-5 m/s² (the seed-002 tuning saturates and leaves the window within a day here).
+# * feedforward: false, slow bias — cancelling the luni-solar tidal acceleration at every instant (feed-forward or a
+#   fast bias estimate) costs 220-420 m/s/yr; a loose loop lets the periodic motion ride inside the window and
+#   corrects the secular drift only.
+model: cw
+reference: natural
+feedforward: false
+position_sigma_m: 10000.0
+velocity_sigma_mps: 1.0
+accel_sigma_mps2: 1.0e-6
+process_accel_sigma_mps2: 1.0e-8
+bias_walk_sigma_mps2: 1.0e-10

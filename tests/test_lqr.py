@@ -73,7 +73,11 @@ def test_finite_horizon_policy_uses_time_varying_gains():
 
 
 def test_config_yaml_and_validation(tmp_path):
-    assert LQRConfig.from_yaml(REPO / "configs" / "lqr.yaml") == LQRConfig()
+    assert LQRConfig.from_yaml(REPO / "configs" / "lqr_seed002.yaml") == LQRConfig()
+    cfg = LQRConfig.from_yaml(REPO / "configs" / "lqr.yaml")
+    assert cfg.reference == "natural" and not cfg.feedforward
+    with pytest.raises(ValueError, match="reference"):
+        LQRConfig(reference="moon")
     with pytest.raises(ValueError, match="unknown LQR config key"):
         LQRConfig.from_dict({"q_pos": 1.0})
     with pytest.raises(ValueError, match="model"):

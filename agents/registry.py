@@ -1,0 +1,124 @@
+"""Named policies for evaluation: the classical baselines, a do-nothing reference, and trained RL agents.
+
+>>> from agents.registry import make_policy
+>>> policy, env_config = make_policy("tpm-case2", base_env_config)
+
+``make_policy(name, base)`` returns the policy and the env configuration it must run in: the evaluation scenario
+``base`` (a :class:`GeoSKConfig`: epoch, episode length, GPS noise, spacecraft, force model, window, ...) with the
+settings the policy needs on top (the target point method plays thrust arcs: ``action_mode="pulse"``,
+``action_frame="EME2000"``). Every policy therefore sees the same scenario, and with the same env seed the same
+injection error and the same GPS noise sequence.
+
+Names (:data:`BASELINES`):
+
+==============  ================================================================================================
+``tpm-case1``   target point method, seed 000 Table 4 Case 1 (``configs/tpm_case1.yaml``)
+``tpm-case2``   Case 2 (``configs/tpm_case2.yaml``)
+``tpm-case3``   Case 3 (``configs/tpm_case3.yaml``)
+``tpm-caseNb``  the same weights, planning every 0.10 d instead of Table 6's 0.15 d (``configs/tpm_caseNb.yaml``)
+``lqr``         steady-state LQR on the Clohessy–Wiltshire model with observer and bias estimate (``configs/lqr.yaml``)
+``lqr-ss``      the same on the Schweighart–Sedwick J2 model
+``none``        no thrust (the uncontrolled drift, for reference)
+==============  ================================================================================================
+
+Any other name is a trained agent: a run folder of ``train.py`` or a model ``.zip`` with its ``config.yaml``
+(:func:`agents.rl.load_rl_policy`), or the name of a released agent in ``agents/released/<name>/``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from geosk_env.config import GeoSKConfig
+
+from .base import Policy
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIGS = REPO / "configs"
+RELEASED = Path(__file__).resolve().parent / "released"
+
+TPM_ENV = {"action_mode": "pulse", "action_frame": "EME2000"}
+
+
+class ZeroPolicy(Policy):
+    """No thrust, ever: the uncontrolled reference."""
+
+    def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros((obs.shape[0], 3)), state
+
+
+@dataclass(frozen=True)
+class BaselineSpec:
+    """A classical policy: the env settings it needs and how to build it from the resolved env config."""
+
+    description: str
+    env_overrides: dict[str, Any]
+    build: Callable[[GeoSKConfig], Policy]
+
+
+def _tpm(case: int, variant: str = "") -> BaselineSpec:
+    def build(cfg: GeoSKConfig) -> Policy:
+        from .tpm import TargetPointPolicy
+
+        return TargetPointPolicy(cfg, CONFIGS / f"tpm_case{case}{variant}.yaml")
+
+    extra = ", planning every 0.10 d" if variant == "b" else ""
+    return BaselineSpec(f"target point method, seed 000 Case {case}{extra}", dict(TPM_ENV), build)
+
+
+def _lqr(model: str) -> BaselineSpec:
+    def build(cfg: GeoSKConfig) -> Policy:
+        from .lqr import LQRConfig, LQRPolicy
+
+        lqr_cfg = LQRConfig.from_yaml(CONFIGS / "lqr.yaml")
+        if model != lqr_cfg.model:
+            lqr_cfg = LQRConfig.from_dict({**lqr_cfg.to_dict(), "model": model})
+        return LQRPolicy(cfg, lqr_cfg)
+
+    label = "Clohessy-Wiltshire" if model == "cw" else "Schweighart-Sedwick J2"
+    return BaselineSpec(f"LQR on the {label} model, observer + bias estimate", {}, build)
+
+
+BASELINES: dict[str, BaselineSpec] = {
+    "tpm-case1": _tpm(1),
+    "tpm-case2": _tpm(2),
+    "tpm-case3": _tpm(3),
+    "tpm-case1b": _tpm(1, "b"),
+    "tpm-case2b": _tpm(2, "b"),
+    "tpm-case3b": _tpm(3, "b"),
+    "lqr": _lqr("cw"),
+    "lqr-ss": _lqr("ss"),
+    "none": BaselineSpec("no thrust (uncontrolled drift)", {}, ZeroPolicy),
+}
+
+
+def resolve_rl_path(name: str) -> Path | None:
+    """The run folder / model file a non-baseline name refers to, or None."""
+    p = Path(name)
+    if p.exists():
+        return p
+    if (RELEASED / name).is_dir():
+        return RELEASED / name
+    return None
+
+
+def make_policy(name: str, base: GeoSKConfig) -> tuple[Policy, GeoSKConfig]:
+    """The policy called ``name`` and the env config it runs in (``base`` plus the policy's own settings)."""
+    if name in BASELINES:
+        spec = BASELINES[name]
+        cfg = base.with_overrides(**spec.env_overrides) if spec.env_overrides else base
+        return spec.build(cfg), cfg
+    path = resolve_rl_path(name)
+    if path is None:
+        released = sorted(p.name for p in RELEASED.iterdir() if p.is_dir()) if RELEASED.is_dir() else []
+        raise ValueError(f"unknown policy {name!r}: not a baseline ({', '.join(BASELINES)}), not a released agent "
+                         f"({', '.join(released) or 'none'}) and not an existing run folder or model file")
+    from .rl import load_rl_policy
+
+    policy = load_rl_policy(path)
+    overrides = dict(getattr(policy, "env_overrides", {}) or {})
+    cfg = base.with_overrides(**overrides) if overrides else base
+    return policy, cfg
