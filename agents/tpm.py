@@ -4,7 +4,9 @@ Required env settings (checked at construction, ValueError otherwise):
 
 * ``action_mode="pulse"`` — an action a gives full thrust F along a/|a| for |a|·Δt from the start of the step,
   which is how a thrust arc of eq. (6) is played out;
-* ``action_frame="EME2000"`` — the planned ΔV is an EME2000 vector (eq. 5), held inertial over the arc;
+* ``action_frame="EME2000"`` — the planned ΔV is an EME2000 vector (eq. 5), held inertial over the arc (default
+  reading); ``action_frame="RSW"`` is accepted as the alternative reading: the direction is converted once, at the
+  planning epoch, into the satellite's RSW frame of the fix and then held in that rotating frame;
 * ``epoch_range_days = 0`` — the policy reconstructs the time of each observation as t = k·Δt (TT seconds after
   the config ``epoch``), k = the number of ``predict`` calls since ``reset``/``episode_start``. With a random start
   epoch the time is unknown to it (the observation holds only the elapsed fraction obs[15]).
@@ -24,8 +26,10 @@ nonlinear free drift of the estimate (our interpretation)::
 
 with r_free the fix propagated from t to t_i without thrust by the policy's :class:`Propagator` (the env's full
 force model by default, or ``planning_force_model``) and B_{t_i t} = ∂r(t_i)/∂v(t) from
-:func:`geosk_env.dynamics.stm.stm_finite_difference` about the free trajectory of the fix (t0 = t, one batch
-call gives both d_i and Φ). Minimising eq. (4) gives, in EME2000,
+:func:`geosk_env.dynamics.stm.stm_finite_difference` about the free trajectory of the fix (t0 = t): central
+differences on the velocity (6 perturbed trajectories in one batch call) of the J2 model (``stm_force_model``;
+its B differs from the full model's by < 4e-5 relative over 0.35 d, and the J2 finite-difference STM agrees with
+the J2 variational equations to 1e-10 — tests/test_stm.py). Minimising eq. (4) gives, in EME2000,
 
     ΔV = −(Q + B₁ᵀ R B₁ + B₂ᵀ S B₂)⁻¹ (B₁ᵀ R d₁ + B₂ᵀ S d₂),
 
@@ -48,10 +52,11 @@ Planning logic (seed Fig. 6 as we read it; Table 6 times):
   planning epoch and held inertial along ΔV/|ΔV|; the next planning is after Δt_int1 (or at the arc end if later).
   In pulse mode the policy emits a = û·min(1, remaining arc time/Δt) at each step until the arc is spent.
 
-Alternatives not implemented (documented for comparison): an arc centred on the planning epoch (its start would have
-to be planned half an arc ahead, from a predicted state), or a direction held fixed in the satellite's RSW frame
-(``action_frame="RSW"``, rotating with the orbit, ~15°/h — over a 1 h arc the mean thrust direction then differs
-from û by ~7° and its magnitude by ~0.4 %). Finite-burn losses of the inertial arc vs the impulse are not corrected.
+Alternatives: a direction held fixed in the satellite's RSW frame (``action_frame="RSW"``, rotating with the orbit,
+~15°/h — over a 1 h arc the mean thrust direction then differs from û by ~7° and its magnitude by ~0.4 %); not
+implemented: an arc centred on the planning epoch (its start would have to be planned half an arc ahead, from a
+predicted state). Finite-burn losses of the arc vs the impulse are not corrected. docs/baselines.md measures
+what each reading changes.
 
 Per-row policy state (N, 7): step index k, next planning time [s], remaining arc time [s], arc direction (3,), an
 "initialized" flag. Every planning is appended to :attr:`TargetPointPolicy.plans` (a list of dicts) for diagnostics.
@@ -111,6 +116,9 @@ class TPMConfig:
     deadband_m: float = 2000.0   # per station-RSW axis
     deadband_check: str = "predicted"   # "current" (fix now) | "predicted" (fix now and free drift at t1, t2)
     planning_force_model: Any = None    # None: the env's force model; or a preset name / ForceModel mapping
+    # Model of the STM's perturbed trajectories (the free drift d_i always uses the planning model). J2: B differs
+    # from the full model's by < 4e-5 relative, ΔV over 30 days by 4e-6 relative, at less than half the cost.
+    stm_force_model: Any = "j2"         # None: the planning model; or a preset name / ForceModel mapping
     stm_dr_m: float = DEFAULT_DR_M      # finite-difference steps of the STM
     stm_dv_mps: float = DEFAULT_DV_MPS
     # Planning propagations (free drift of the fix + STM): tolerances looser than the env's truth model. The fix's
@@ -137,14 +145,15 @@ class TPMConfig:
             raise ValueError(f"TPM dt2_days ({self.dt2_days}) must exceed dt1_days ({self.dt1_days})")
         if self.deadband_check not in DEADBAND_CHECKS:
             raise ValueError(f"unknown TPM deadband_check {self.deadband_check!r}; valid: {DEADBAND_CHECKS}")
-        fm = self.planning_force_model
-        if isinstance(fm, str):
-            if fm not in FORCE_MODEL_PRESETS:
-                raise ValueError(f"unknown TPM planning_force_model preset {fm!r}; valid: {sorted(FORCE_MODEL_PRESETS)}")
-        elif isinstance(fm, Mapping):
-            s(self, "planning_force_model", ForceModel.from_dict(fm))
-        elif fm is not None and not isinstance(fm, ForceModel):
-            raise ValueError(f"TPM planning_force_model must be null, a preset name or a mapping, got {fm!r}")
+        for key in ("planning_force_model", "stm_force_model"):
+            fm = getattr(self, key)
+            if isinstance(fm, str):
+                if fm not in FORCE_MODEL_PRESETS:
+                    raise ValueError(f"unknown TPM {key} preset {fm!r}; valid: {sorted(FORCE_MODEL_PRESETS)}")
+            elif isinstance(fm, Mapping):
+                s(self, key, ForceModel.from_dict(fm))
+            elif fm is not None and not isinstance(fm, ForceModel):
+                raise ValueError(f"TPM {key} must be null, a preset name or a mapping, got {fm!r}")
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "TPMConfig":
@@ -179,8 +188,8 @@ class TargetPointPolicy(Policy):
         c = self.env_config
         if c.action_mode != "pulse":
             raise ValueError(f"TargetPointPolicy needs the env's action_mode='pulse', got {c.action_mode!r}")
-        if c.action_frame != "EME2000":
-            raise ValueError(f"TargetPointPolicy needs the env's action_frame='EME2000', got {c.action_frame!r}")
+        if c.action_frame not in ("EME2000", "RSW"):
+            raise ValueError(f"TargetPointPolicy needs the env's action_frame 'EME2000' (or 'RSW'), got {c.action_frame!r}")
         if c.epoch_range_days != 0.0:
             raise ValueError("TargetPointPolicy reconstructs the time as k·Δt from the config epoch: it needs "
                              f"epoch_range_days = 0, got {c.epoch_range_days}")
@@ -196,6 +205,12 @@ class TargetPointPolicy(Policy):
         integ = replace(c.integrator, rtol=min(cfg.planning_rtol, 1e-6), atol_position_m=cfg.planning_atol_m,
                         atol_velocity_mps=cfg.planning_atol_m * 1e-4)
         self.prop = Propagator(c.epoch, (0.0, span_end), fm, c.spacecraft_model, integ)
+        sfm = cfg.stm_force_model
+        if sfm is None:
+            self.stm_prop = self.prop
+        else:
+            sfm = FORCE_MODEL_PRESETS[sfm] if isinstance(sfm, str) else sfm
+            self.stm_prop = Propagator(c.epoch, (0.0, span_end), sfm, c.spacecraft_model, integ)
         self.span_end_s = span_end
         self.station = StationPoint(c.station_lon_deg, c.station_lat_deg, c.station_radius_m)
         self._r_itrf = np.ascontiguousarray(self.station.r_itrf_m)
@@ -233,10 +248,16 @@ class TargetPointPolicy(Policy):
         if not need and cfg.deadband_check == "current":
             return rec
         x = self.fix_eme2000(obs_row, t_s)
-        fd = stm_finite_difference(self.prop, x[:3], x[3:], t_s, t_i, mass_kg=mass_kg, dr_m=cfg.stm_dr_m,
+        fd = stm_finite_difference(self.stm_prop, x[:3], x[3:], t_s, t_i, mass_kg=mass_kg, dr_m=cfg.stm_dr_m,
                                    dv_mps=cfg.stm_dv_mps, columns="velocity")
+        if self.stm_prop is self.prop:
+            x_free = fd.x_nominal
+        else:  # the free drift always comes from the planning (full) model
+            y0 = np.concatenate([x, [mass_kg]]).reshape(1, 7)
+            out, _ = self.prop.propagate_batch(y0, np.array([t_s]), np.array([t_i[-1]]), t_out=t_i.reshape(1, -1))
+            x_free = out[0, :, :6]
         nom = self.station_state(t_i)
-        d = fd.x_nominal[:, :3] - nom[:, :3]  # free drift − station, EME2000 (2, 3)
+        d = x_free[:, :3] - nom[:, :3]  # free drift − station, EME2000 (2, 3)
         rec["pred_dev_rsw"] = np.stack([rsw_basis(nom[k, :3], nom[k, 3:]) @ d[k] for k in range(2)])
         if cfg.deadband_check == "predicted":
             need = need or bool(np.any(np.abs(rec["pred_dev_rsw"]) > cfg.deadband_m))
@@ -277,7 +298,11 @@ class TargetPointPolicy(Policy):
                 self.plans.append(rec)
                 if rec["status"] == "burn":
                     st[C_REM] = rec["duration_s"]
-                    st[C_DIR:C_DIR + 3] = rec["dv"] / rec["dv_norm"]
+                    u = rec["dv"] / rec["dv_norm"]
+                    if self.env_config.action_frame == "RSW":  # hold the planning-epoch RSW direction
+                        x = self.fix_eme2000(obs[b], t)
+                        u = rsw_basis(x[:3], x[3:]) @ u
+                    st[C_DIR:C_DIR + 3] = u
                     st[C_NEXT] = max(base + cfg.dt_int1_days * DAY_S, t + rec["duration_s"])
                 elif rec["status"] == "cancelled":
                     st[C_NEXT] = base + cfg.dt_int2_days * DAY_S

@@ -15,5 +15,8 @@ dv_min_mps: 1.0e-4                     # dV below this is cancelled
 deadband_m: 2000.0                     # per station-RSW axis
 deadband_check: predicted              # current (fix now) | predicted (fix now and free drift at t1, t2)
 planning_force_model: null             # null: the env's force model; or full | sun-moon | j2 | two-body | mapping
+stm_force_model: j2                    # the STM's perturbed trajectories (null: the planning model)
 stm_dr_m: 100.0                        # STM finite-difference steps
 stm_dv_mps: 1.0e-2
+planning_rtol: 1.0e-10                 # tolerances of the planning propagations (the env: 1e-13, 1e-4 m)
+planning_atol_m: 1.0e-2

@@ -34,8 +34,7 @@ def test_case_configs_hold_tables_4_and_6(c):
 def test_construction_errors(tmp_path):
     with pytest.raises(ValueError, match="pulse"):
         TargetPointPolicy(dict(action_frame="EME2000"))  # default action_mode throttle
-    with pytest.raises(ValueError, match="EME2000"):
-        TargetPointPolicy(dict(action_mode="pulse"))  # default action_frame RSW
+    TargetPointPolicy(dict(action_mode="pulse", episode_days=1.0))  # action_frame RSW: the alternative reading
     with pytest.raises(ValueError, match="epoch_range_days"):
         TargetPointPolicy(dict(ENV, epoch_range_days=2.0))
     bad = tmp_path / "bad.yaml"
@@ -123,3 +122,23 @@ def test_case2_keeps_the_window_for_5_days():
     # the pulses play the planned arcs out exactly (eq. 6 durations), the last one possibly cut by the episode end
     on_total = info["thrust_on_time_total_s"]
     assert dur[:-1].sum() - 1e-3 * len(dur) <= on_total <= dur.sum() + 1e-3 * len(dur)
+
+
+def test_j2_stm_plans_the_same_dv_as_the_full_model_stm():
+    """stm_force_model="j2" (default) vs the full model's STM: the same burns to 1e-4 relative over 2 days (measured
+    over 30 days: 4e-6), because B of the two models differs by < 4e-5 relative over 0.35 d."""
+    base = dict(ENV, episode_days=2.0)
+    dv = {}
+    for sfm in (None, "j2"):
+        env = gym.make("GeoSK-v0", **base)
+        cfg = TPMConfig.from_dict({**TPMConfig.from_yaml(_case(2)).to_dict(), "stm_force_model": sfm})
+        pol = TargetPointPolicy(env.unwrapped.config, cfg)
+        obs, _ = env.reset(seed=0)
+        while True:
+            a, _ = pol.predict(obs)
+            obs, _, term, trunc, info = env.step(a)
+            if term or trunc:
+                break
+        dv[sfm] = info["dv_total_mps"]
+        assert pol.stm_prop is pol.prop if sfm is None else pol.stm_prop is not pol.prop
+    assert dv["j2"] > 0.0 and dv["j2"] == pytest.approx(dv[None], rel=1e-4)
