@@ -73,6 +73,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--no-report", action="store_true", help="metrics.json only (no csv, report.md/html, plots)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--smoke", action="store_true", help="quick check: 2 days, tpm-case2 and lqr, seed 0")
+    p.add_argument("--report", type=Path, metavar="DIR", default=None,
+                   help="only (re)write the report of an existing evaluation folder DIR (metrics.json, traces/)")
     a = p.parse_args(argv)
     if a.smoke:
         a.days = 2.0
@@ -87,8 +89,30 @@ def parse_args(argv=None) -> argparse.Namespace:
     return a
 
 
+def rewrite_report(folder: Path) -> int:
+    """Regenerate csv/md/html/plots of an evaluation folder; adds the ideal ΔV if metrics.json lacks it."""
+    from agents.report import write_report
+    from geosk_env.config import GeoSKConfig
+    from geosk_env.dynamics.ideal_dv import ideal_delta_v
+
+    path = folder / "metrics.json"
+    if not path.exists():
+        print(f"evaluate.py: error: no metrics.json in {folder}", file=sys.stderr)
+        return 2
+    doc = json.loads(path.read_text())
+    if "ideal_dv" not in doc:
+        scen = GeoSKConfig.from_dict(doc["scenario"]["config"])
+        doc["ideal_dv"] = ideal_delta_v(scen, float(doc["scenario"]["days"])).to_dict()
+        path.write_text(json.dumps(doc, indent=1, default=str) + "\n")
+    write_report(folder, plots=(folder / "traces").is_dir())
+    print(f"wrote {folder / 'report.md'}", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
+    if a.report is not None:
+        return rewrite_report(a.report)
     from agents.evaluation import evaluate_policies, evaluation_config, summarize
     from geosk_env.config import GeoSKConfig
 

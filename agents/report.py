@@ -171,6 +171,8 @@ def make_plots(traces: dict[str, list[EpisodeTrace]], out: Path, window: dict[st
 
     def arcs(p, tr, kw):
         starts, durs = thrust_arcs(tr.thrust_on_time_s, tr.control_interval_s)
+        keep = durs < 10.0 * DAY_S  # a throttle-mode policy (LQR) thrusts all the time: one arc, not plotted
+        starts, durs = starts[keep], durs[keep]
         if starts.size:
             ax.plot(starts / DAY_S, durs, ".", ms=2, color=kw["color"], alpha=kw["alpha"], label=kw["label"])
 
