@@ -1,0 +1,55 @@
+# PPO on GeoSK-v0: `python train.py` (this file is the default). Every key shown; docs/training.md explains them.
+# Override any key on the command line: --set algo.learning_rate=1e-4 --set env.episode_days=30
+env:                          # GeoSK-v0 keyword arguments (README "Arguments"); the rest keep the env defaults
+  epoch: "2024-03-21T12:00:00Z"
+  epoch_range_days: 365.0     # start epochs over a year: every Sun/Moon geometry and eclipse season
+  episode_days: 120.0         # inclination grows ~0.9 deg/yr: uncontrolled, the latitude leaves at ~40 days;
+                              # 60-day episodes trained a policy that lost latitude at day 67 of a year
+  terminate_on_exit: true     # leaving the window ends the episode (with reward.exit_penalty)
+obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl.py)
+  filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
+  mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
+  filter_accel_sigma_mps2: 5.0e-7
+  filter_bias_walk_mps2: 1.0e-7
+  filter_natural_accel: true
+algo:
+  name: ppo
+  policy: MlpPolicy
+  learning_rate: 3.0e-4
+  n_steps: 128                # per env: 128 x 64 envs = 8192 steps per rollout
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.995                # horizon ~200 steps (4 days): a drift takes days to leave the window
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  target_kl: null
+  normalize_advantage: true
+  use_sde: false
+  sde_sample_freq: -1
+  policy_kwargs:
+    net_arch: [64, 64]        # separate actor and critic MLPs of this shape
+    activation_fn: tanh
+    log_std_init: -1.0        # initial sigma 0.37: exploration must not burn the whole ΔV budget
+train:
+  total_timesteps: 3000000    # ~10-15 min on 2 cores
+  num_envs: 64
+  seed: 0
+  device: cpu
+  torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's
+  normalize_obs: true
+  normalize_reward: true
+  clip_obs: 10.0
+  clip_reward: 10.0
+  eval_freq: 100000
+  eval_episodes: 8
+  eval_seed: 1000000          # held-out GPS noise and injection errors
+  eval_env:                   # held-out start epochs: after the training year
+    epoch: "2025-04-01T00:00:00Z"
+    epoch_range_days: 180.0
+  checkpoint_freq: 250000
+  keep_replay_buffers: 1
+  log_interval: 1
+  progress_bar: true

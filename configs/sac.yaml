@@ -1,0 +1,53 @@
+# SAC on GeoSK-v0: `python train.py --config configs/sac.yaml`. Every key shown; docs/training.md explains them.
+# Override any key on the command line: --set algo.learning_rate=1e-4 --set env.episode_days=30
+env:                          # GeoSK-v0 keyword arguments (README "Arguments"); the rest keep the env defaults
+  epoch: "2024-03-21T12:00:00Z"
+  epoch_range_days: 365.0     # start epochs over a year: every Sun/Moon geometry and eclipse season
+  episode_days: 120.0         # inclination grows ~0.9 deg/yr: uncontrolled, the latitude leaves at ~40 days;
+                              # 60-day episodes trained a policy that lost latitude at day 67 of a year
+  terminate_on_exit: true     # leaving the window ends the episode (with reward.exit_penalty)
+obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl.py)
+  filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
+  mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
+  filter_accel_sigma_mps2: 5.0e-7
+  filter_bias_walk_mps2: 1.0e-7
+  filter_natural_accel: true
+algo:
+  name: sac
+  policy: MlpPolicy
+  learning_rate: 3.0e-4
+  buffer_size: 300000         # ~60 MB in memory and in the replay-buffer checkpoint
+  learning_starts: 10000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.995                # horizon ~200 steps (4 days): a drift takes days to leave the window
+  train_freq: 1               # every vectorized step (num_envs env steps) ...
+  gradient_steps: 2           # ... two gradient steps: one update per 8 env steps with 16 envs
+  ent_coef: auto
+  target_entropy: auto
+  use_sde: false
+  sde_sample_freq: -1
+  policy_kwargs:
+    net_arch: [128, 128]      # actor and both critics ([256, 256] ran at half the speed)
+    activation_fn: relu
+    log_std_init: null        # SB3's SAC uses it only with use_sde
+train:
+  total_timesteps: 1000000    # SAC is gradient-bound: ~500 steps/s on 2 cores, ~35 min
+  num_envs: 16
+  seed: 0
+  device: cpu
+  torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's
+  normalize_obs: true
+  normalize_reward: true
+  clip_obs: 10.0
+  clip_reward: 10.0
+  eval_freq: 100000
+  eval_episodes: 8
+  eval_seed: 1000000          # held-out GPS noise and injection errors
+  eval_env:                   # held-out start epochs: after the training year
+    epoch: "2025-04-01T00:00:00Z"
+    epoch_range_days: 180.0
+  checkpoint_freq: 250000
+  keep_replay_buffers: 1
+  log_interval: 1
+  progress_bar: true
