@@ -92,6 +92,17 @@ class Policy(ABC):
         """GPS-fix deviation from the station point in station RSW, SI: (N, 6) [m, m, m, m/s, m/s, m/s]."""
         return np.concatenate([obs[:, 0:3] * self.pos_scale_m, obs[:, 3:6] * self.vel_scale_mps], axis=1)
 
+    def relative_state_rotating(self, obs: np.ndarray, omega_rad_s: float) -> np.ndarray:
+        """The same deviation with the velocity seen in the frame rotating with the station (CW/Hill frame).
+
+        obs[3:6] is the INERTIAL velocity difference expressed in station RSW axes; the rotating-frame velocity is
+        v − ω × Δr with ω = ω Ŵ: (v_R + ωΔS, v_S − ωΔR, v_W). The two differ by ~3 m/s at 40 km along-track.
+        """
+        x = self.relative_state(obs)
+        x[:, 3] += omega_rad_s * x[:, 1]
+        x[:, 4] -= omega_rad_s * x[:, 0]
+        return x
+
     def mass_kg(self, obs: np.ndarray) -> np.ndarray:
         """Current mass (N,) from the propellant-used observation (% of m0)."""
         return self.mass0_kg * (1.0 - obs[:, OBS_PROPELLANT] / 100.0)

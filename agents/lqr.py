@@ -2,7 +2,8 @@
 
 Relative motion of the satellite with respect to a virtual leader on the circular station orbit (the station
 point), in the leader's frame x radial, y along-track, z cross-track — the station RSW frame of the observations
-obs[0:6]. State x = (x, y, z, ẋ, ẏ, ż) [m, m/s]; the input u is the control ACCELERATION [m/s²], so
+obs[0:6], whose velocity (the inertial difference) is turned into the rotating-frame velocity v − ω×Δr (3 m/s
+apart at 40 km along-track; :meth:`Policy.relative_state_rotating`). State x = (x, y, z, ẋ, ẏ, ż) [m, m/s]; the input u is the control ACCELERATION [m/s²], so
 B = [0; I₃] (the seed's eq. 14 is mangled; its u in newtons would be B = [0; I₃/m]). The thrust is m·u and the env
 action is the thrust fraction a = m·u/F, norm-saturated at 1 (the thruster limit).
 
@@ -353,7 +354,8 @@ class LQRPolicy(Policy):
         return self.k
 
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        y = self.relative_state(obs) - self.x_ref  # relative to the leader
+        # relative to the leader, velocity in the rotating (CW) frame: obs[3:6] is the inertial difference
+        y = self.relative_state_rotating(obs, self.cfg.omega_rad_s) - self.x_ref
         mass = self.mass_kg(obs)
         st = state.copy()
         n = self.n_obs

@@ -24,7 +24,7 @@ algo:
   train_freq: 1               # every vectorized step (num_envs env steps) ...
   gradient_steps: 2           # ... two gradient steps: one update per 8 env steps with 16 envs
   ent_coef: auto
-  target_entropy: auto
+  target_entropy: -6.0        # below SB3's auto (-3): less exploration noise, which a 150k-step trial spent as 358 m/s/yr of dV
   use_sde: false
   sde_sample_freq: -1
   policy_kwargs:
@@ -32,7 +32,7 @@ algo:
     activation_fn: relu
     log_std_init: null        # SB3's SAC uses it only with use_sde
 train:
-  total_timesteps: 1000000    # SAC is gradient-bound: ~500 steps/s on 2 cores, ~35 min
+  total_timesteps: 600000     # SAC is gradient-bound: ~500 steps/s on 2 cores, ~20-25 min
   num_envs: 16
   seed: 0
   device: cpu

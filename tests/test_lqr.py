@@ -146,3 +146,20 @@ def test_seed002_full_model_with_gps_noise_stays_and_closes_in():
     d0, dist, outside, info = _run(2.0)
     assert not outside
     assert dist[-1] < d0
+
+
+def test_rotating_frame_velocity_of_a_point_fixed_in_the_station_frame():
+    """A point 40 km along-track at rest in the rotating frame moves at ω×Δr inertially (2.9 m/s): obs[3:6] holds
+    that inertial difference, and the LQR must see zero rotating-frame velocity (v − ω×Δr)."""
+    env = gym.make("GeoSK-v0", config=SEED002, episode_days=0.5)
+    pol = LQRPolicy(env.unwrapped.config)
+    w = pol.cfg.omega_rad_s
+    obs = np.zeros((1, 19), dtype=float)
+    d_s, d_r = 40_000.0, 1_000.0
+    obs[0, 0] = d_r / pol.pos_scale_m
+    obs[0, 1] = d_s / pol.pos_scale_m
+    obs[0, 3:5] = [-w * d_s, w * d_r]  # ω Ŵ × (ΔR R̂ + ΔS Ŝ) = (−ωΔS, ωΔR, 0)
+    x = pol.relative_state_rotating(obs, w)
+    assert np.allclose(x[0, :3], [d_r, d_s, 0.0])
+    assert np.allclose(x[0, 3:], 0.0, atol=1e-12)
+    env.close()
