@@ -2,7 +2,7 @@
 """Evaluate station-keeping policies in GeoSK-v0 on identical scenarios and write ``DIR/metrics.json``.
 
     python evaluate.py --policy tpm-case1,tpm-case2,tpm-case3,lqr --days 365 --seeds 0,1,2 --out reports/baselines
-    python evaluate.py --smoke                       # 2 days, tpm-case2 and lqr, seed 0 (a quick check)
+    python evaluate.py --smoke                       # 2 days, seed 0: tpm-case2, lqr, the released agents
 
 Policies: ``tpm-case1``, ``tpm-case2``, ``tpm-case3``, ``lqr``, ``lqr-ss``, ``none`` (no thrust), or a trained
 agent (a ``train.py`` run folder, a model ``.zip``, or a released agent's name). Every policy runs the same
@@ -57,11 +57,20 @@ def _positive(text: str) -> float:
     return v
 
 
+def default_policies() -> list[str]:
+    """The classical baselines, then every released agent (agents/released/<name>/)."""
+    names = ["tpm-case1", "tpm-case2", "tpm-case3", "tpm-case1b", "tpm-case2b", "tpm-case3b", "lqr"]
+    released = ROOT / "agents" / "released"
+    if released.is_dir():
+        names += sorted(p.name for p in released.iterdir() if (p / "config.yaml").is_file())
+    return names
+
+
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    p.add_argument("--policy", default="tpm-case1,tpm-case2,tpm-case3,lqr",
-                   help="comma-separated policy names (default: the four baselines)")
+    p.add_argument("--policy", default=",".join(default_policies()),
+                   help="comma-separated policy names (default: the baselines and the released agents)")
     p.add_argument("--days", type=_positive, default=365.0, help="evaluation length [days] (default 365)")
     p.add_argument("--seeds", type=_int_list, default=[0, 1, 2], help="noise seeds, e.g. 0,1,2 or 0-4 (default 0,1,2)")
     p.add_argument("--epoch", default=None, help="start epoch, UTC ISO (default: the config's, 2024-03-21T12:00:00Z)")
@@ -72,15 +81,16 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--no-traces", action="store_true", help="do not write the per-step traces (nor the plots)")
     p.add_argument("--no-report", action="store_true", help="metrics.json only (no csv, report.md/html, plots)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.add_argument("--smoke", action="store_true", help="quick check: 2 days, tpm-case2 and lqr, seed 0")
+    p.add_argument("--smoke", action="store_true",
+                   help="quick check: 2 days, seed 0, tpm-case2, lqr and the released agents")
     p.add_argument("--report", type=Path, metavar="DIR", default=None,
                    help="only (re)write the report of an existing evaluation folder DIR (metrics.json, traces/)")
     a = p.parse_args(argv)
     if a.smoke:
         a.days = 2.0
         a.seeds = [0]
-        if a.policy == p.get_default("policy"):
-            a.policy = "tpm-case2,lqr"
+        if a.policy == p.get_default("policy"):  # two baselines and the released agents
+            a.policy = ",".join(["tpm-case2", "lqr"] + default_policies()[7:])
     a.policies = [s.strip() for s in a.policy.split(",") if s.strip()]
     if not a.policies:
         p.error("--policy is empty")

@@ -1,0 +1,107 @@
+#!/usr/bin/env python
+"""Release a trained agent: copy a train.py run's model into ``agents/released/<name>/`` with its provenance.
+
+    python scripts/release_agent.py runs/ppo ppo --command "python train.py --name ppo"
+    python scripts/release_agent.py --plot-only runs/ppo        # just write runs/ppo/training_curve.png
+
+Copies ``best_model.zip`` (the held-out-evaluation best) and ``best_vecnormalize.pkl`` (the statistics it was
+evaluated with), ``config.yaml`` (the resolved training config), ``train_metrics.json`` and ``progress.csv``, plots the
+training curve (``training_curve.png``: mean episode reward in training and on the held-out scenarios, ΔV per
+episode, share of episodes ended by a window exit, against env steps) and writes a ``README.md`` with the command
+that produced the run. ``python evaluate.py --policy <name>`` then finds the agent by name.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RELEASED = ROOT / "agents" / "released"
+FILES = ("best_model.zip", "best_vecnormalize.pkl", "config.yaml", "train_metrics.json", "progress.csv")
+
+
+def _column(rows: list[dict[str, str]], key: str) -> tuple[list[float], list[float]]:
+    xs, ys = [], []
+    for r in rows:
+        v, t = r.get(key, ""), r.get("time/total_timesteps", "")
+        if v not in ("", None) and t not in ("", None):
+            xs.append(float(t))
+            ys.append(float(v))
+    return xs, ys
+
+
+def plot_training_curve(run_dir: Path, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(run_dir / "progress.csv") as f:
+        rows = list(csv.DictReader(f))
+    fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for key, label in (("rollout/ep_rew_mean", "training episodes"), ("eval/mean_reward", "held-out evaluation")):
+        x, y = _column(rows, key)
+        if x:
+            axs[0].plot(x, y, ".-" if "eval" in key else "-", label=label)
+    axs[0].set_ylabel("mean episode reward")
+    axs[0].legend(fontsize=8)
+    x, y = _column(rows, "geosk/ep_dv_mps")
+    axs[1].plot(x, y)
+    axs[1].set_ylabel("ΔV per training episode (m/s)")
+    x, y = _column(rows, "geosk/exit_rate")
+    axs[2].plot(x, y)
+    axs[2].set_ylabel("episodes ended by a window exit")
+    axs[2].set_xlabel("env steps")
+    axs[0].set_title(f"training curve: {run_dir.name}")
+    fig.tight_layout()
+    fig.savefig(out, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("run_dir", type=Path)
+    p.add_argument("name", nargs="?")
+    p.add_argument("--command", default=None, help="the train.py command that produced the run")
+    p.add_argument("--plot-only", action="store_true")
+    a = p.parse_args(argv)
+    if not (a.run_dir / "progress.csv").is_file():
+        print(f"release_agent.py: error: {a.run_dir} is not a finished train.py run (no progress.csv)", file=sys.stderr)
+        return 2
+    if a.plot_only:
+        plot_training_curve(a.run_dir, a.run_dir / "training_curve.png")
+        return 0
+    if not a.name:
+        p.error("name is required unless --plot-only")
+    missing = [f for f in FILES if not (a.run_dir / f).is_file()]
+    if missing:
+        print(f"release_agent.py: error: {a.run_dir} lacks {', '.join(missing)}", file=sys.stderr)
+        return 2
+    dest = RELEASED / a.name
+    dest.mkdir(parents=True, exist_ok=True)
+    for f in FILES:
+        shutil.copy2(a.run_dir / f, dest / f)
+    plot_training_curve(a.run_dir, dest / "training_curve.png")
+    m = json.loads((a.run_dir / "train_metrics.json").read_text())
+    cmd = a.command or f"python train.py --name {a.run_dir.name}"
+    (dest / "README.md").write_text(
+        f"# Released agent `{a.name}`\n\n"
+        f"{m.get('algo', '?').upper()} on GeoSK-v0, trained by\n\n```bash\n{cmd}\n```\n\n"
+        f"{m.get('num_timesteps')} env steps in {m.get('wall_time_total_s', 0) / 60:.1f} min "
+        f"({m.get('steps_per_s')} steps/s) on the project's 2-core machine; best held-out evaluation reward "
+        f"{m.get('best_eval_reward')} at {m.get('best_eval_timesteps')} steps (the model kept here).\n\n"
+        "Files: `best_model.zip` (SB3), `best_vecnormalize.pkl` (its observation statistics), `config.yaml` (the "
+        "resolved training config: env, observation pipeline, algorithm, training settings), `train_metrics.json`, "
+        "`progress.csv` (the training log) and `training_curve.png`.\n\n"
+        f"Evaluate: `python evaluate.py --policy {a.name},tpm-case2b,lqr`. Its one-year report is in "
+        "`docs/reports/year/report.md`.\n")
+    print(f"released {a.run_dir} as {dest}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
