@@ -83,6 +83,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--smoke", action="store_true",
                    help="quick check: 2 days, seed 0, tpm-case2, lqr and the released agents")
+    p.add_argument("--merge", default=None, metavar="DIR1,DIR2,...",
+                   help="combine evaluation folders of the SAME scenario and seeds into --out (runs, traces, report)")
     p.add_argument("--report", type=Path, metavar="DIR", default=None,
                    help="only (re)write the report of an existing evaluation folder DIR (metrics.json, traces/)")
     a = p.parse_args(argv)
@@ -119,10 +121,58 @@ def rewrite_report(folder: Path) -> int:
     return 0
 
 
+def merge_folders(folders: list[Path], out: Path) -> int:
+    """One report from several evaluation folders of the same scenario (config, epoch, days and seeds)."""
+    import shutil
+
+    from agents.evaluation import summarize
+
+    docs = []
+    for f in folders:
+        path = f / "metrics.json"
+        if not path.exists():
+            print(f"evaluate.py: error: no metrics.json in {f}", file=sys.stderr)
+            return 2
+        docs.append(json.loads(path.read_text()))
+    ref = docs[0]["scenario"]
+    for f, d in zip(folders[1:], docs[1:]):
+        sc = d["scenario"]
+        for key in ("config", "days", "seeds", "epoch"):
+            if sc[key] != ref[key]:
+                print(f"evaluate.py: error: {f} has another scenario ({key} differs from {folders[0]})",
+                      file=sys.stderr)
+                return 2
+    rows, seen, commands = [], set(), []
+    for f, d in zip(folders, docs):
+        commands.append(d["scenario"].get("command", f"(from {f})"))
+        for r in d["runs"]:
+            key = (r["policy"], r["seed"])
+            if key in seen:
+                print(f"evaluate.py: error: {key[0]} seed {key[1]} appears in more than one folder", file=sys.stderr)
+                return 2
+            seen.add(key)
+            rows.append(r)
+        if (f / "traces").is_dir():
+            (out / "traces").mkdir(parents=True, exist_ok=True)
+            for t in (f / "traces").glob("*.npz"):
+                shutil.copy2(t, out / "traces" / t.name)
+    out.mkdir(parents=True, exist_ok=True)
+    doc = {"scenario": {**ref, "policies": list(dict.fromkeys(r["policy"] for r in rows)),
+                        "command": "\n".join(commands)},
+           "ideal_dv": docs[0].get("ideal_dv"), "runs": rows, "summary": summarize(rows),
+           "merged_from": [str(f) for f in folders]}
+    if doc["ideal_dv"] is None:
+        doc.pop("ideal_dv")
+    (out / "metrics.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
+    return rewrite_report(out)
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
     if a.report is not None:
         return rewrite_report(a.report)
+    if a.merge is not None:
+        return merge_folders([Path(x) for x in a.merge.split(",") if x], a.out)
     from agents.evaluation import evaluate_policies, evaluation_config, summarize
     from geosk_env.config import GeoSKConfig
 

@@ -180,7 +180,8 @@ def make_plots(traces: dict[str, list[EpisodeTrace]], out: Path, window: dict[st
     ax.set_yscale("log")
     ax.set_xlabel("days")
     ax.set_ylabel("thrust-arc duration (s)")
-    ax.legend(fontsize=7, markerscale=4)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, markerscale=4)
     save(fig, "arcs")
 
     fig, ax = plt.subplots(figsize=(10, 3.8))

@@ -118,3 +118,42 @@ def test_cli_bad_input(tmp_path, args, msg):
                         *args], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2
     assert msg in r.stderr
+
+
+RELEASED = sorted(p.name for p in (REPO / "agents" / "released").glob("*") if (p / "config.yaml").is_file())
+
+
+@pytest.mark.parametrize("name", RELEASED)
+def test_released_agents_run_in_the_evaluation(name):
+    """Each released agent loads by name (agents/released/<name>/), matches the env's spaces and keeps the window
+    for a day of the evaluation scenario."""
+    pol, cfg = make_policy(name, evaluation_config(None, 1.0))
+    tr = run_episode(pol, cfg, seed=0, name=name)
+    m = episode_metrics(tr)
+    assert m["days"] == pytest.approx(1.0) and np.isfinite(m["dv_mps"])
+    assert m["violations"] == 0
+    readme = (REPO / "agents" / "released" / name / "README.md").read_text()
+    assert "python train.py" in readme
+
+
+def test_merge_combines_folders_of_one_scenario(tmp_path):
+    common = ["--days", "0.5", "--seeds", "0", "--quiet", "--workers", "1"]
+    for name in ("tpm-case2", "lqr"):
+        r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", name, "--out",
+                            str(tmp_path / name), *common], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--merge",
+                        f"{tmp_path / 'tpm-case2'},{tmp_path / 'lqr'}", "--out", str(tmp_path / "all")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "all" / "metrics.json").read_text())
+    assert [x["policy"] for x in doc["runs"]] == ["tpm-case2", "lqr"]
+    assert (tmp_path / "all" / "traces" / "lqr_seed0.npz").exists() and (tmp_path / "all" / "report.md").exists()
+    # another scenario does not merge
+    r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", "none", "--days", "0.25", "--seeds",
+                        "0", "--quiet", "--out", str(tmp_path / "other")], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--merge",
+                        f"{tmp_path / 'lqr'},{tmp_path / 'other'}", "--out", str(tmp_path / "bad")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 2 and "another scenario" in r.stderr
