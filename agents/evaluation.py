@@ -30,6 +30,7 @@ Metrics (:func:`episode_metrics`; the ``metrics.json`` row):
 from __future__ import annotations
 
 import math
+import multiprocessing
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -270,7 +271,10 @@ def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, wor
         for key in jobs:
             done(key, _job(key[0], key[1], base_dict, td, verbose))
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        # spawn, not fork: the parent may hold torch (an RL agent was loaded to check it), whose threads deadlock a
+        # forked child
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
             futs = {pool.submit(_job, n, s, base_dict, td, verbose): (n, s) for n, s in jobs}
             for f in as_completed(futs):
                 done(futs[f], f.result())

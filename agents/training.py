@@ -126,11 +126,11 @@ class PPOConfig:
 
     name: str = "ppo"
     policy: str = "MlpPolicy"
-    learning_rate: float = 3.0e-4
+    learning_rate: float = 1.0e-4
     n_steps: int = 128
     batch_size: int = 1024
     n_epochs: int = 10
-    gamma: float = 0.995
+    gamma: float = 0.999
     gae_lambda: float = 0.95
     clip_range: float = 0.2
     ent_coef: float = 0.0
@@ -237,7 +237,7 @@ def _check_policy(cfg: Any) -> None:
 class TrainSettings:
     """``train:`` the budget, vectorization, normalization, held-out evaluation, checkpoints and seeds."""
 
-    total_timesteps: int = 3_000_000   # env steps (summed over the vectorized envs)
+    total_timesteps: int = 2_000_000   # env steps (summed over the vectorized envs)
     num_envs: int = 64                 # satellites in the batched env (one compiled call steps them all)
     seed: int = 0                      # model seed; the training envs are seeded seed, seed + 1, ...
     device: str = "cpu"                # torch device ("cpu" is right for these small MLPs)

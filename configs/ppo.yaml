@@ -15,11 +15,11 @@ obs:                          # what the network sees; the same pipeline runs at
 algo:
   name: ppo
   policy: MlpPolicy
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-4       # 3e-4 peaked at 400 k steps, then the held-out score fell (docs/rl.md)
   n_steps: 128                # per env: 128 x 64 envs = 8192 steps per rollout
   batch_size: 1024
   n_epochs: 10
-  gamma: 0.995                # horizon ~200 steps (4 days): a drift takes days to leave the window
+  gamma: 0.999                # horizon ~1 000 steps (3 weeks): the inclination builds up over weeks (0.995 lost the latitude)
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
@@ -34,7 +34,7 @@ algo:
     activation_fn: tanh
     log_std_init: -1.0        # initial sigma 0.37: exploration must not burn the whole ΔV budget
 train:
-  total_timesteps: 3000000    # ~10-15 min on 2 cores
+  total_timesteps: 2000000    # ~13 min on 2 cores
   num_envs: 64
   seed: 0
   device: cpu

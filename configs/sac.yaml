@@ -32,7 +32,7 @@ algo:
     activation_fn: relu
     log_std_init: null        # SB3's SAC uses it only with use_sde
 train:
-  total_timesteps: 600000     # SAC is gradient-bound: ~500 steps/s on 2 cores, ~20-25 min
+  total_timesteps: 300000     # SAC is gradient-bound: ~570 steps/s alone on 2 cores, ~10 min (~95 beside a PPO run)
   num_envs: 16
   seed: 0
   device: cpu

@@ -157,3 +157,13 @@ def test_merge_combines_folders_of_one_scenario(tmp_path):
                         f"{tmp_path / 'lqr'},{tmp_path / 'other'}", "--out", str(tmp_path / "bad")],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "another scenario" in r.stderr
+
+
+def test_cli_smoke_mode(tmp_path):
+    """`python evaluate.py --smoke`: 2 days, seed 0, tpm-case2, lqr and every released agent."""
+    r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--smoke", "--quiet", "--out", str(tmp_path / "s")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "s" / "metrics.json").read_text())
+    assert [x["policy"] for x in doc["runs"]] == ["tpm-case2", "lqr", *RELEASED]
+    assert all(x["days"] == pytest.approx(2.0) and x["seed"] == 0 for x in doc["runs"])
