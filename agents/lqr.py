@@ -95,6 +95,14 @@ def ss_c(r_ref: float, j2: float = J2_EGM96, r_earth: float = R_EARTH_EGM96, i_r
     return math.sqrt(1.0 + s)
 
 
+def tidal_accel_rsw(unit_dir: np.ndarray, gm: float, dist_m: float, r_m: float) -> np.ndarray:
+    """Third-body tidal acceleration (N, 3) [m/s², station RSW] at (r, 0, 0), the body at ``dist_m`` along the unit
+    vectors ``unit_dir`` (N, 3) (the observation's Sun/Moon directions): μ_b[(d − r)/|d − r|³ − d/|d|³]."""
+    d = unit_dir * dist_m
+    rel = d - np.array([r_m, 0.0, 0.0])
+    return gm * (rel / np.linalg.norm(rel, axis=1, keepdims=True) ** 3 - d / dist_m ** 3)
+
+
 def natural_radius(omega: float, j2: float = 0.0, r_earth: float = R_EARTH_EGM96, mu: float = MU_EGM96) -> float:
     """Radius of the equatorial circular orbit of angular rate ω under μ/r² + (3/2)J₂μR²/r⁴ (Newton iteration).
 
@@ -308,12 +316,8 @@ class LQRPolicy(Policy):
         if not self.cfg.feedforward:
             return u
         u[:, 0] = self.ff_radial
-        r = np.array([self.reference_radius_m, 0.0, 0.0])
         for gm, dist, col in self.ff_bodies:
-            d = obs[:, col:col + 3] * dist
-            rel = d - r
-            acc = gm * (rel / np.linalg.norm(rel, axis=1, keepdims=True) ** 3 - d / dist ** 3)
-            u -= acc
+            u -= tidal_accel_rsw(obs[:, col:col + 3], gm, dist, self.reference_radius_m)
         return u
 
     # -- observer ----------------------------------------------------------------------------------------------

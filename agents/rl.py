@@ -46,7 +46,7 @@ from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, VEL_SCALE_M
 
 from .base import OBS_PROPELLANT, Policy
 from .lqr import (D_MOON_MEAN, D_SUN_MEAN, GM_MOON, GM_SUN, J2_EGM96, MU_EGM96, OMEGA_STATION, R_EARTH_EGM96,
-                  cw_matrices, discretize_zoh)
+                  cw_matrices, discretize_zoh, tidal_accel_rsw)
 
 ALGO_CLASSES: dict[str, type] = {"ppo": PPO, "sac": SAC}
 FILTERS = ("none", "kalman")
@@ -167,11 +167,8 @@ class NavFilter:
             return a
         nat = self._natural
         a[:, 0] = nat["radial"]
-        r = np.array([self.r0, 0.0, 0.0])
         for gm, dist, col in nat["tides"]:
-            d = obs[:, col:col + 3] * dist
-            rel = d - r
-            a += gm * (rel / np.linalg.norm(rel, axis=1, keepdims=True) ** 3 - d / dist ** 3)
+            a += tidal_accel_rsw(obs[:, col:col + 3], gm, dist, self.r0)
         if nat["srp"]:
             a -= nat["srp"] * obs[:, OBS_SUN:OBS_SUN + 3]  # pushes away from the Sun
         return a
