@@ -230,3 +230,9 @@ def test_accelerations_batch_equals_single_calls():
     assert np.allclose(np.linalg.norm(batch, axis=1), gm / np.linalg.norm(r, axis=1) ** 2, rtol=1e-3)
     with pytest.raises(ValueError, match="2 times, 3 positions"):
         prop.accelerations(t[:2], r, v, 4500.0)
+    bad = r.copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="r_eme2000_m holds non-finite"):
+        prop.accelerations(t, bad, v, 4500.0)
+    with pytest.raises(ValueError, match="mass_kg"):
+        prop.accelerations(t, r, v, -1.0)

@@ -440,6 +440,10 @@ class Propagator:
         v = np.asarray(v_eme2000_mps, float).reshape(-1, 3)
         if not (t.size == r.shape[0] == v.shape[0]):
             raise ValueError(f"accelerations: {t.size} times, {r.shape[0]} positions, {v.shape[0]} velocities")
+        for name, arr in (("t_s", t), ("r_eme2000_m", r), ("v_eme2000_mps", v)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"accelerations: {name} holds non-finite values")
+        check_number("mass_kg", mass_kg, positive=True)
         v_work, w_work, scratch, _, _ = K._alloc_work(int(self._mi[K.MI_DEGREE]))
         if thrust is None:
             tn, md, fr, d = 0.0, 0.0, 0, (0.0, 0.0, 0.0)
