@@ -3,9 +3,13 @@
 
     python evaluate.py --policy tpm-case1,tpm-case2,tpm-case3,lqr --days 365 --seeds 0,1,2 --out reports/baselines
     python evaluate.py --smoke                       # 2 days, seed 0: tpm-case2, lqr, the released agents
+    python evaluate.py --policy tpm-case2b,tpm-case2b+nav,lqr,lqr-raw,lqr+nav --days 365 --out reports/nav
 
-Policies: ``tpm-case1``, ``tpm-case2``, ``tpm-case3``, ``lqr``, ``lqr-ss``, ``none`` (no thrust), or a trained
-agent (a ``train.py`` run folder, a model ``.zip``, or a released agent's name). Every policy runs the same
+Policies: ``tpm-case1``, ``tpm-case2``, ``tpm-case3``, ``tpm-case1b``, ``tpm-case2b``, ``tpm-case3b``, ``lqr``,
+``lqr-raw`` (the LQR without its observer: the raw fix), ``lqr-ss``, ``none`` (no thrust); any of these with the
+suffix ``+nav`` behind the navigation filter of the RL agents (``tpm-case2b+nav``; ``lqr+nav`` = the filter in
+front of ``lqr-raw``; agents/nav.py); or a trained agent (a ``train.py`` run folder, a model ``.zip``, or a released
+agent's name). Every policy runs the same
 scenario — the env config ``--config`` (default: GeoSK-v0's defaults, the seed-000 case at 143°E from
 2024-03-21 12:00 UTC, full force model, GPS noise) for ``--days`` from ``--epoch``, without termination on a
 window exit — once per noise seed (the env seed: the same injection error and GPS noise for every policy).
@@ -70,7 +74,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("--policy", default=",".join(default_policies()),
-                   help="comma-separated policy names (default: the baselines and the released agents)")
+                   help="comma-separated policy names, e.g. tpm-case2b,tpm-case2b+nav,lqr-raw (NAME+nav: a baseline "
+                        "behind the navigation filter; default: the baselines and the released agents)")
     p.add_argument("--days", type=_positive, default=365.0, help="evaluation length [days] (default 365)")
     p.add_argument("--seeds", type=_int_list, default=[0, 1, 2], help="noise seeds, e.g. 0,1,2 or 0-4 (default 0,1,2)")
     p.add_argument("--epoch", default=None, help="start epoch, UTC ISO (default: the config's, 2024-03-21T12:00:00Z)")

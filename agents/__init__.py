@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from .base import Policy
 from .lqr import LQRConfig, LQRPolicy
+from .nav import NavConfig, NavFilteredPolicy
 from .tpm import TargetPointPolicy, TPMConfig
 
-__all__ = ["Policy", "LQRConfig", "LQRPolicy", "TPMConfig", "TargetPointPolicy"]
+__all__ = ["Policy", "LQRConfig", "LQRPolicy", "NavConfig", "NavFilteredPolicy", "TPMConfig", "TargetPointPolicy"]

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from geosk_env.config import GeoSKConfig
-from geosk_env.observe import OBS_DIM, VEL_SCALE_MPS
+from geosk_env.observe import OBS_DIM, OBS_NAMES, VEL_SCALE_MPS
 
 OBS_PROPELLANT = 14  # propellant used, % of the initial mass
 
@@ -56,7 +56,9 @@ class Policy(ABC):
         obs2 = obs.reshape(1, OBS_DIM) if single else obs
         n = obs2.shape[0]
         if not np.all(np.isfinite(obs2)):
-            raise ValueError("observation holds non-finite values")
+            r, i = np.argwhere(~np.isfinite(obs2))[0]
+            raise ValueError(f"observation holds a non-finite value {obs2[r, i]} (row {r}, index {i} "
+                             f"{OBS_NAMES[i]!r})")
         if episode_start is None:
             start = np.zeros(n, dtype=bool)
         else:

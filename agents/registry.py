@@ -17,8 +17,12 @@ Names (:data:`BASELINES`):
 ``tpm-case3``   Case 3 (``configs/tpm_case3.yaml``)
 ``tpm-caseNb``  the same weights, planning every 0.10 d instead of Table 6's 0.15 d (``configs/tpm_caseNb.yaml``)
 ``lqr``         steady-state LQR on the Clohessy–Wiltshire model with observer and bias estimate (``configs/lqr.yaml``)
-``lqr-ss``      the same on the Schweighart–Sedwick J2 model
+``lqr-raw``     the same LQR without its observer (``observer: false``): the raw GPS fix fed back
+``lqr-ss``      the same as ``lqr`` on the Schweighart–Sedwick J2 model
 ``none``        no thrust (the uncontrolled drift, for reference)
+``NAME+nav``    any name above behind the navigation filter (:class:`agents.nav.NavFilteredPolicy`: the CW
+                constant-gain filter of the RL agents, fed the thrust the policy commanded), e.g. ``tpm-case2b+nav``;
+                the LQRs then run without their own observer (``lqr+nav``: filter → ``lqr-raw``)
 ==============  ================================================================================================
 
 Any other name is a trained agent: a run folder of ``train.py`` or a model ``.zip`` with its ``config.yaml``
@@ -41,6 +45,7 @@ CONFIGS = REPO / "configs"
 RELEASED = Path(__file__).resolve().parent / "released"
 
 TPM_ENV = {"action_mode": "pulse", "action_frame": "EME2000"}
+NAV_SUFFIX = "+nav"  # a classical policy behind agents.nav.NavFilteredPolicy
 
 
 class ZeroPolicy(Policy):
@@ -57,6 +62,7 @@ class BaselineSpec:
     description: str
     env_overrides: dict[str, Any]
     build: Callable[[GeoSKConfig], Policy]
+    nav_build: Callable[[GeoSKConfig], Policy] | None = None  # the policy put behind the filter (default: build)
 
 
 def _tpm(case: int, variant: str = "") -> BaselineSpec:
@@ -69,17 +75,24 @@ def _tpm(case: int, variant: str = "") -> BaselineSpec:
     return BaselineSpec(f"target point method, seed 000 Case {case}{extra}", dict(TPM_ENV), build)
 
 
-def _lqr(model: str) -> BaselineSpec:
+def _lqr_builder(model: str, observer: bool) -> Callable[[GeoSKConfig], Policy]:
     def build(cfg: GeoSKConfig) -> Policy:
         from .lqr import LQRConfig, LQRPolicy
 
         lqr_cfg = LQRConfig.from_yaml(CONFIGS / "lqr.yaml")
-        if model != lqr_cfg.model:
-            lqr_cfg = LQRConfig.from_dict({**lqr_cfg.to_dict(), "model": model})
+        if model != lqr_cfg.model or observer != lqr_cfg.observer:
+            lqr_cfg = LQRConfig.from_dict({**lqr_cfg.to_dict(), "model": model, "observer": observer})
         return LQRPolicy(cfg, lqr_cfg)
 
+    return build
+
+
+def _lqr(model: str, observer: bool = True) -> BaselineSpec:
     label = "Clohessy-Wiltshire" if model == "cw" else "Schweighart-Sedwick J2"
-    return BaselineSpec(f"LQR on the {label} model, observer + bias estimate", {}, build)
+    nav = "observer + bias estimate" if observer else "raw GPS fix (no observer)"
+    # behind the navigation filter the LQR's own observer is off: the filter replaces it
+    return BaselineSpec(f"LQR on the {label} model, {nav}", {}, _lqr_builder(model, observer),
+                        nav_build=_lqr_builder(model, False))
 
 
 BASELINES: dict[str, BaselineSpec] = {
@@ -90,6 +103,7 @@ BASELINES: dict[str, BaselineSpec] = {
     "tpm-case2b": _tpm(2, "b"),
     "tpm-case3b": _tpm(3, "b"),
     "lqr": _lqr("cw"),
+    "lqr-raw": _lqr("cw", observer=False),
     "lqr-ss": _lqr("ss"),
     "none": BaselineSpec("no thrust (uncontrolled drift)", {}, ZeroPolicy),
 }
@@ -105,6 +119,29 @@ def resolve_rl_path(name: str) -> Path | None:
     return None
 
 
+def baseline_names(nav: bool = True) -> list[str]:
+    """Every classical policy name, then (``nav``) each with the ``+nav`` suffix."""
+    names = list(BASELINES)
+    return names + [n + NAV_SUFFIX for n in names] if nav else names
+
+
+def nav_baseline(name: str) -> str | None:
+    """The baseline behind the filter for a ``NAME+nav`` name, None for a name without a ``+`` suffix.
+
+    ValueError naming the name for another suffix, or for ``+nav`` after something that is not a baseline.
+    """
+    stem, plus, suffix = name.rpartition("+")
+    if not plus:
+        return None
+    if plus + suffix != NAV_SUFFIX:
+        raise ValueError(f"unknown policy suffix '+{suffix}' in {name!r}; valid: '{NAV_SUFFIX}' (a classical "
+                         "baseline behind the navigation filter, agents/nav.py)")
+    if stem not in BASELINES:
+        raise ValueError(f"'{NAV_SUFFIX}' puts a classical baseline behind the navigation filter; {stem!r} is not "
+                         f"one ({', '.join(BASELINES)}) — trained agents have their own filter (obs.filter)")
+    return stem
+
+
 def make_policy(name: str, base: GeoSKConfig) -> tuple[Policy, GeoSKConfig]:
     """The policy called ``name`` and the env config it runs in (``base`` plus the policy's own settings)."""
     if name in BASELINES:
@@ -112,9 +149,17 @@ def make_policy(name: str, base: GeoSKConfig) -> tuple[Policy, GeoSKConfig]:
         cfg = base.with_overrides(**spec.env_overrides) if spec.env_overrides else base
         return spec.build(cfg), cfg
     path = resolve_rl_path(name)
+    stem = nav_baseline(name) if path is None else None
+    if stem is not None:
+        from .nav import NavFilteredPolicy
+
+        spec = BASELINES[stem]
+        cfg = base.with_overrides(**spec.env_overrides) if spec.env_overrides else base
+        return NavFilteredPolicy((spec.nav_build or spec.build)(cfg), cfg), cfg
     if path is None:
         released = sorted(p.name for p in RELEASED.iterdir() if p.is_dir()) if RELEASED.is_dir() else []
-        raise ValueError(f"unknown policy {name!r}: not a baseline ({', '.join(BASELINES)}), not a released agent "
+        raise ValueError(f"unknown policy {name!r}: not a baseline ({', '.join(BASELINES)}; each also "
+                         f"with '{NAV_SUFFIX}'), not a released agent "
                          f"({', '.join(released) or 'none'}) and not an existing run folder or model file")
     from .rl import load_rl_policy
 

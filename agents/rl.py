@@ -19,14 +19,16 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    acceleration at the station point, with a constant-acceleration bias state for what the model leaves out,
    replaces obs[0:6] by the filtered estimate (same scaling; the velocities are those in the ROTATING station frame,
    the env's obs[3:6] the inertial difference) and appends the bias estimate (3 values, in units of the maximum
-   thrust acceleration F/m₀). ``filter: none`` keeps the raw fix.
+   thrust acceleration F/m₀). ``filter: none`` keeps the raw fix. The filter is :class:`agents.nav.NavFilter`,
+   shared with the classical baselines' ``+nav`` variants (:class:`agents.nav.NavFilteredPolicy`); the RL pipeline
+   needs ``action_frame="RSW"`` (it has no clock to rotate an inertial thrust direction: training draws the start
+   epochs).
 2. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.
 """
 from __future__ import annotations
 
-import math
 import pickle
 import re
 from dataclasses import asdict, dataclass
@@ -34,7 +36,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import scipy.linalg as sla
 import yaml
 from gymnasium import spaces
 from stable_baselines3 import PPO, SAC
@@ -44,15 +45,12 @@ from geosk_env.config import GeoSKConfig, dataclass_from_mapping
 from geosk_env.dynamics.checks import check_number
 from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, VEL_SCALE_MPS
 
-from .base import OBS_PROPELLANT, Policy
-from .lqr import (D_MOON_MEAN, D_SUN_MEAN, GM_MOON, GM_SUN, J2_EGM96, MU_EGM96, OMEGA_STATION, R_EARTH_EGM96,
-                  cw_matrices, discretize_zoh, tidal_accel_rsw)
+from .base import Policy
+from .nav import OBS_MOON, OBS_PREV_ACTION, OBS_SUN, SRP_PRESSURE_1AU, NavConfig, NavFilter  # noqa: F401 (re-exported)
 
 ALGO_CLASSES: dict[str, type] = {"ppo": PPO, "sac": SAC}
 FILTERS = ("none", "kalman")
 BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
-OBS_SUN, OBS_MOON, OBS_PREV_ACTION = 8, 11, 16
-SRP_PRESSURE_1AU = 4.56e-6  # N/m², as the propagator's SRP model
 # What the training env fixed that changes what an observation or an action means: the evaluator must run the
 # agent with these (RLPolicy.env_overrides). Episode length, epoch, termination, reward and force model are the
 # evaluator's choice.
@@ -70,9 +68,10 @@ class ObsConfig:
 
     filter: str = "kalman"                          # "kalman" (CW constant-gain filter + bias) or "none" (raw fix)
     mask: tuple[str, ...] = ("time_frac", "propellant_used")  # entries set to 0 (names: OBS_NAMES, BIAS_NAMES)
-    filter_accel_sigma_mps2: float = 5.0e-7         # filter process noise: white acceleration, 1σ per axis
-    filter_bias_walk_mps2: float = 1.0e-7           # filter: bias random walk per control step, 1σ per axis
-    filter_natural_accel: bool = True               # feed the modelled station-point acceleration to the filter
+    # the navigation filter's settings (agents.nav.NavConfig: the same names and defaults)
+    filter_accel_sigma_mps2: float = NavConfig.filter_accel_sigma_mps2  # process noise: white accel., 1σ per axis
+    filter_bias_walk_mps2: float = NavConfig.filter_bias_walk_mps2      # bias random walk per control step, 1σ
+    filter_natural_accel: bool = NavConfig.filter_natural_accel         # feed the modelled station-point accel.
 
     def __post_init__(self):
         if self.filter not in FILTERS:
@@ -105,101 +104,17 @@ class ObsConfig:
         return d
 
 
-class NavFilter:
-    """Constant-gain Kalman filter of the relative state on the discrete CW model, with an acceleration bias.
-
-    State z = (x, y, z, ẋ, ẏ, ż, d_R, d_S, d_W) in the station RSW frame [m, m/s, m/s²]. Between two fixes
-    z⁻ = Φ z⁺ + Γ (u + a_nat), with u the thrust acceleration of the step just taken (obs[16:19]·F/m: the
-    observation carries the action it followed) and a_nat the modelled acceleration of a body resting at the station
-    point (central-term mismatch, J₂, Sun and Moon tides from the obs[8:14] directions at mean distances, SRP without
-    shadow); then z⁺ = z⁻ + L (fix − H z⁻) with the steady-state gain L of the GPS sigmas. The first fix of an
-    episode initializes x (d = 0). Per-row filter state (N, 10): z and an "initialized" flag.
-    """
-
-    STATE_DIM = 10
-
-    def __init__(self, env_config: GeoSKConfig, obs_config: ObsConfig):
-        c = env_config
-        if c.action_frame != "RSW":
-            raise ValueError("obs filter 'kalman' needs action_frame 'RSW' (it feeds the thrust to a model in the "
-                             "station RSW frame); use obs.filter: none with action_frame EME2000")
-        sc = c.spacecraft_model
-        self.pos_scale_m = c.station_radius_m * math.radians(c.window.lon_halfwidth_deg)
-        self.thrust_n, self.mass0_kg = float(sc.thrust_n), float(sc.mass_kg)
-        self.accel_unit = self.thrust_n / self.mass0_kg  # scale of the bias output [m/s²]
-        self.r0 = float(c.station_radius_m)
-        ad, bd = discretize_zoh(*cw_matrices(OMEGA_STATION), c.control_interval_s)
-        phi = np.eye(9)
-        phi[:6, :6], phi[:6, 6:] = ad, bd
-        gam = np.zeros((9, 3))
-        gam[:6] = bd
-        qn = np.zeros((9, 9))
-        qn[:6, :6] = bd @ bd.T * obs_config.filter_accel_sigma_mps2 ** 2
-        qn[6:, 6:] = np.eye(3) * obs_config.filter_bias_walk_mps2 ** 2
-        qn += np.eye(9) * 1e-30  # keeps the Riccati solver well posed
-        sig = np.array(c.gps_noise.sigmas(), dtype=float)
-        sig[:3] = np.maximum(sig[:3], 1.0)  # floors: a noise-free env must not make the gain singular
-        sig[3:] = np.maximum(sig[3:], 1e-3)
-        rv = np.diag(sig ** 2)
-        h = np.zeros((6, 9))
-        h[:, :6] = np.eye(6)
-        p = sla.solve_discrete_are(phi.T, h.T, qn, rv)
-        self.gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + rv)
-        self.phi, self.gam = phi, gam
-        self._natural = self._natural_accel_terms(c) if obs_config.filter_natural_accel else None
-
-    def _natural_accel_terms(self, c: GeoSKConfig) -> dict[str, Any]:
-        """Constants of the modelled acceleration of a body held at the station point (see the class docstring)."""
-        fm, sc = c.force_model_resolved, c.spacecraft_model
-        radial = OMEGA_STATION ** 2 * self.r0 - MU_EGM96 / self.r0 ** 2  # rotating-frame balance at r0
-        if fm.degree >= 2:
-            radial -= 1.5 * J2_EGM96 * MU_EGM96 * R_EARTH_EGM96 ** 2 / self.r0 ** 4
-        tides = [(gm, dist, col) for name, gm, dist, col in (("sun", GM_SUN, D_SUN_MEAN, OBS_SUN),
-                                                             ("moon", GM_MOON, D_MOON_MEAN, OBS_MOON))
-                 if name in fm.bodies]
-        srp = SRP_PRESSURE_1AU * sc.cr * sc.area_m2 / sc.mass_kg if fm.srp else 0.0
-        return {"radial": radial, "tides": tides, "srp": srp}
-
-    def natural_accel(self, obs: np.ndarray) -> np.ndarray:
-        """Modelled natural acceleration (N, 3) [m/s², station RSW] at the station point."""
-        a = np.zeros((obs.shape[0], 3))
-        if self._natural is None:
-            return a
-        nat = self._natural
-        a[:, 0] = nat["radial"]
-        for gm, dist, col in nat["tides"]:
-            a += tidal_accel_rsw(obs[:, col:col + 3], gm, dist, self.r0)
-        if nat["srp"]:
-            a -= nat["srp"] * obs[:, OBS_SUN:OBS_SUN + 3]  # pushes away from the Sun
-        return a
-
-    def initial_state(self, n: int) -> np.ndarray:
-        return np.zeros((n, self.STATE_DIM))
-
-    def update(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Filtered (N, 9) estimates [m, m/s, m/s²] and the new state, from observations (N, 19) and the state."""
-        y = np.concatenate([obs[:, 0:3] * self.pos_scale_m, obs[:, 3:6] * VEL_SCALE_MPS], axis=1)
-        # obs[3:6] is the INERTIAL velocity difference in station axes; CW's state is the velocity in the rotating
-        # station frame, ρ̇ = Δv − ω × ρ (at 40 km along-track the two differ by 3 m/s)
-        y[:, 3] += OMEGA_STATION * y[:, 1]
-        y[:, 4] -= OMEGA_STATION * y[:, 0]
-        mass = self.mass0_kg * (1.0 - obs[:, OBS_PROPELLANT] / 100.0)
-        u = obs[:, OBS_PREV_ACTION:OBS_PREV_ACTION + 3] * (self.thrust_n / mass)[:, None]
-        z = state[:, :9] @ self.phi.T + (u + self.natural_accel(obs)) @ self.gam.T
-        z = z + (y - z[:, :6]) @ self.gain.T
-        fresh = state[:, 9] == 0.0
-        z[fresh] = 0.0
-        z[fresh, :6] = y[fresh]
-        new_state = np.concatenate([z, np.ones((obs.shape[0], 1))], axis=1)
-        return z, new_state
-
-
 class ObsPipeline:
     """Env observation (N, 19) → network input (N, D), with a per-row state (the navigation filter)."""
 
     def __init__(self, env_config: GeoSKConfig, obs_config: ObsConfig):
         self.obs_config = obs_config
         self.names = obs_config.output_names
+        if obs_config.filter == "kalman" and env_config.action_frame != "RSW":
+            # training draws random start epochs (epoch_range_days), so the pipeline has no clock to rotate an
+            # inertial thrust direction into the station frame (agents.nav.NavFilter needs the time for EME2000)
+            raise ValueError("obs filter 'kalman' needs action_frame 'RSW' in the RL pipeline; use obs.filter: none "
+                             "with action_frame EME2000")
         self.filter = NavFilter(env_config, obs_config) if obs_config.filter == "kalman" else None
         self.mask_idx = np.array([self.names.index(m) for m in obs_config.mask], dtype=int)
         self.state_dim = NavFilter.STATE_DIM if self.filter is not None else 0

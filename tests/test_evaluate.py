@@ -107,6 +107,7 @@ def test_cli_smoke_writes_metrics_json(tmp_path):
 
 @pytest.mark.parametrize("args, msg", [
     (["--policy", "bogus"], "unknown policy 'bogus'"),
+    (["--policy", "tpm-case2+kf"], "unknown policy suffix '+kf'"),
     (["--seeds", "x"], "--seeds"),
     (["--days", "-3"], "--days"),
     (["--days", "nan"], "--days"),
