@@ -2,7 +2,7 @@
 """Evaluate station-keeping policies in GeoSK-v0 on identical scenarios and write ``DIR/metrics.json``.
 
     python evaluate.py --policy tpm-case1,tpm-case2,tpm-case3,lqr --days 365 --seeds 0,1,2 --out reports/baselines
-    python evaluate.py --smoke                       # 2 days, seed 0: tpm-case2, lqr, the released agents
+    python evaluate.py --smoke                       # 2 days, seed 0: tpm-case2, lqr, tpm-case2+nav, the released agents
     python evaluate.py --policy tpm-case2b,tpm-case2b+nav,lqr,lqr-raw,lqr+nav --days 365 --out reports/nav
 
 Policies: ``tpm-case1``, ``tpm-case2``, ``tpm-case3``, ``tpm-case1b``, ``tpm-case2b``, ``tpm-case3b``, ``lqr``,
@@ -61,13 +61,22 @@ def _positive(text: str) -> float:
     return v
 
 
-def default_policies() -> list[str]:
-    """The classical baselines, then every released agent (agents/released/<name>/)."""
-    names = ["tpm-case1", "tpm-case2", "tpm-case3", "tpm-case1b", "tpm-case2b", "tpm-case3b", "lqr"]
+DEFAULT_BASELINES = ("tpm-case1", "tpm-case2", "tpm-case3", "tpm-case1b", "tpm-case2b", "tpm-case3b", "lqr",
+             # the same behind the navigation filter (agents/nav.py), and the LQR on the raw fix
+             "tpm-case1+nav", "tpm-case2+nav", "tpm-case2b+nav", "lqr-raw", "lqr+nav")
+
+
+def released_agents() -> list[str]:
+    """Every released agent (agents/released/<name>/)."""
     released = ROOT / "agents" / "released"
-    if released.is_dir():
-        names += sorted(p.name for p in released.iterdir() if (p / "config.yaml").is_file())
-    return names
+    if not released.is_dir():
+        return []
+    return sorted(p.name for p in released.iterdir() if (p / "config.yaml").is_file())
+
+
+def default_policies() -> list[str]:
+    """The classical baselines (with and without the navigation filter), then every released agent."""
+    return list(DEFAULT_BASELINES) + released_agents()
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -96,8 +105,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     if a.smoke:
         a.days = 2.0
         a.seeds = [0]
-        if a.policy == p.get_default("policy"):  # two baselines and the released agents
-            a.policy = ",".join(["tpm-case2", "lqr"] + default_policies()[7:])
+        if a.policy == p.get_default("policy"):  # three baselines and the released agents
+            a.policy = ",".join(["tpm-case2", "lqr", "tpm-case2+nav"] + released_agents())
     a.policies = [s.strip() for s in a.policy.split(",") if s.strip()]
     if not a.policies:
         p.error("--policy is empty")

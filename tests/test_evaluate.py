@@ -75,6 +75,17 @@ def test_unknown_policy_names_the_choices():
     assert {"tpm-case1", "tpm-case2", "tpm-case3", "lqr"} <= set(BASELINES)
 
 
+def test_default_policy_list_resolves():
+    """Every name `python evaluate.py` runs by default builds (baselines, +nav variants, released agents)."""
+    import evaluate
+
+    names = evaluate.default_policies()
+    assert {"tpm-case2b+nav", "lqr+nav", "lqr-raw", *RELEASED} <= set(names)
+    cfg = evaluation_config(None, 1.0)
+    for name in evaluate.DEFAULT_BASELINES:
+        assert make_policy(name, cfg) is not None, name
+
+
 def test_cli_smoke_writes_metrics_json(tmp_path):
     out = tmp_path / "ev"
     r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", "tpm-case2,lqr", "--days", "1",
@@ -161,10 +172,10 @@ def test_merge_combines_folders_of_one_scenario(tmp_path):
 
 
 def test_cli_smoke_mode(tmp_path):
-    """`python evaluate.py --smoke`: 2 days, seed 0, tpm-case2, lqr and every released agent."""
+    """`python evaluate.py --smoke`: 2 days, seed 0, tpm-case2, lqr, tpm-case2+nav and every released agent."""
     r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--smoke", "--quiet", "--out", str(tmp_path / "s")],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "s" / "metrics.json").read_text())
-    assert [x["policy"] for x in doc["runs"]] == ["tpm-case2", "lqr", *RELEASED]
+    assert [x["policy"] for x in doc["runs"]] == ["tpm-case2", "lqr", "tpm-case2+nav", *RELEASED]
     assert all(x["days"] == pytest.approx(2.0) and x["seed"] == 0 for x in doc["runs"])
