@@ -102,11 +102,13 @@ class GPSNoise:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[(λ/λ_w)² + (φ/φ_w)²] − w_out·[outside] (− exit_penalty on exit).
+    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] (− exit_penalty on exit).
 
     ΔV_max = F/m₀·Δt is the most one control step can spend, so the ΔV term lies in [0, w_dv]. The
-    deviation uses the TRUE longitude/latitude errors λ, φ relative to the window half-widths. ``alive`` keeps
-    the return of staying in the window positive, so that early termination never pays.
+    deviation uses the TRUE longitude/latitude errors λ, φ relative to the window half-widths, through
+    f(x) = ((|x| − b)⁺/(1 − b))² with b = ``deviation_free``, the free band as a fraction of the half-width: 0
+    inside it, 1 at the window edge (b = 0, the default, is x²). ``alive`` keeps the return of staying in the
+    window positive, so that early termination never pays.
     """
 
     alive: float = 1.0
@@ -114,10 +116,14 @@ class RewardConfig:
     deviation_weight: float = 0.5
     outside_weight: float = 2.0
     exit_penalty: float = 10.0
+    deviation_free: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
             object.__setattr__(self, f.name, check_number(f"reward {f.name}", getattr(self, f.name), nonnegative=True))
+        if not self.deviation_free < 1.0:
+            raise ValueError(f"reward deviation_free must be in [0, 1) (a fraction of the window half-width), "
+                             f"got {self.deviation_free!r}")
 
 
 @dataclass(frozen=True)

@@ -336,6 +336,33 @@ def test_observation_noise_has_the_gps_sigmas():
     assert abs(np.mean(err[:, 0])) < 4 * sig.radial_m / math.sqrt(200)
 
 
+@pytest.mark.parametrize("free", [0.0, 0.5])
+def test_reward_is_the_documented_formula(free):
+    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside], from the info of each step."""
+    rw = dict(alive=1.0, dv_weight=2.5, deviation_weight=1.0, outside_weight=2.0, exit_penalty=10.0,
+              deviation_free=free)
+    # 50 km along-track (~0.068° of a ±0.1° window): outside the free band when b = 0.5
+    env = GeoSKEnv(reward=rw, injection="offset", injection_offset=(0.0, 5e4, 0.0, 0.0, 0.0, 0.0), **SHORT)
+    env.reset(seed=0)
+    sc, w = env.config.spacecraft_model, env.config.window
+    dv_max = sc.thrust_n / sc.mass_kg * env.config.control_interval_s
+
+    def f(x):
+        return (max(abs(x) - free, 0.0) / (1.0 - free)) ** 2
+
+    devs = []
+    for a in ([0.3, 0.2, -0.5], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]):
+        _, reward, _, _, info = env.step(np.array(a, np.float32))
+        dev = f(info["lon_err_deg"] / w.lon_halfwidth_deg) + f(info["lat_err_deg"] / w.lat_halfwidth_deg)
+        devs.append(dev)
+        expected = (rw["alive"] - rw["dv_weight"] * info["dv_mps"] / dv_max - rw["deviation_weight"] * dev
+                    - rw["outside_weight"] * info["outside_window"])
+        assert reward == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert devs[0] > 0.0  # the offset lies outside the free band in both cases
+    with pytest.raises(ValueError, match="deviation_free"):
+        GeoSKEnv(reward={"deviation_free": 1.0})
+
+
 # ---------------------------------------------------------------------------------------------------------
 # 6. termination and truncation
 # ---------------------------------------------------------------------------------------------------------
