@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -245,6 +246,15 @@ def _job(name: str, seed: int, base_dict: dict[str, Any], trace_dir: str | None,
     return row
 
 
+def _worker_init() -> None:
+    """One thread per worker process: torch's default (one per core) in each of several workers oversubscribes the
+    cores (measured: a one-year SAC run took 101-115 s with two SAC workers side by side, 32 s alone)."""
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(1)
+
+
 def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, workers: int = 1,
                       trace_dir: str | Path | None = None, verbose: bool = True) -> list[dict[str, Any]]:
     """Run every (policy, seed) pair on the scenario ``base``; returns metrics rows in (policy, seed) order.
@@ -274,7 +284,8 @@ def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, wor
         # spawn, not fork: the parent may hold torch (an RL agent was loaded to check it), whose threads deadlock a
         # forked child
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
+                                 initializer=_worker_init) as pool:
             futs = {pool.submit(_job, n, s, base_dict, td, verbose): (n, s) for n, s in jobs}
             for f in as_completed(futs):
                 done(futs[f], f.result())
