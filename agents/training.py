@@ -237,7 +237,7 @@ def _check_policy(cfg: Any) -> None:
 class TrainSettings:
     """``train:`` the budget, vectorization, normalization, held-out evaluation, checkpoints and seeds."""
 
-    total_timesteps: int = 2_000_000   # env steps (summed over the vectorized envs)
+    total_timesteps: int = 8_000_000   # env steps (summed over the vectorized envs)
     num_envs: int = 64                 # satellites in the batched env (one compiled call steps them all)
     seed: int = 0                      # model seed; the training envs are seeded seed, seed + 1, ...
     device: str = "cpu"                # torch device ("cpu" is right for these small MLPs)

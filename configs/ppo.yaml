@@ -6,6 +6,10 @@ env:                          # GeoSK-v0 keyword arguments (README "Arguments");
   episode_days: 120.0         # inclination grows ~0.9 deg/yr: uncontrolled, the latitude leaves at ~40 days;
                               # 60-day episodes trained a policy that lost latitude at day 67 of a year
   terminate_on_exit: true     # leaving the window ends the episode (with reward.exit_penalty)
+  reward:                     # GeoSK-v0 reward terms (README "Rewards"); alive 1, outside_weight 2, exit_penalty 10 kept
+    dv_weight: 2.5            # ΔV counts 2.5x the env default: 1.0 held the window at 75.7 m/s/yr (docs/rl.md)
+    deviation_weight: 1.0     # 0.25-0.5 with the plain x² cost let the errors reach the window edge (violations)
+    deviation_free: 0.5       # no deviation cost inside half the window: ΔV 66.5 where x² everywhere gave 69.3
 obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl.py)
   filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
   mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
@@ -34,7 +38,7 @@ algo:
     activation_fn: tanh
     log_std_init: -1.0        # initial sigma 0.37: exploration must not burn the whole ΔV budget
 train:
-  total_timesteps: 2000000    # ~13 min on 2 cores
+  total_timesteps: 8000000    # ~20 min alone on 2 cores (2026-12-15 host)
   num_envs: 64
   seed: 0
   device: cpu
