@@ -102,12 +102,13 @@ class GPSNoise:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] (− exit_penalty on exit).
+    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] (− exit_penalty on exit).
 
     ΔV_max = F/m₀·Δt is the most one control step can spend, so the ΔV term lies in [0, w_dv]. The
     deviation uses the TRUE longitude/latitude errors λ, φ relative to the window half-widths, through
     f(x) = ((|x| − b)⁺/(1 − b))² with b = ``deviation_free``, the free band as a fraction of the half-width: 0
-    inside it, 1 at the window edge (b = 0, the default, is x²). ``alive`` keeps the return of staying in the
+    inside it, 1 at the window edge (b = 0, the default, is x²); c_λ = ``lon_factor`` (default 1) weighs the
+    longitude term against the latitude one (east–west control is cheap). ``alive`` keeps the return of staying in the
     window positive, so that early termination never pays.
     """
 
@@ -117,6 +118,7 @@ class RewardConfig:
     outside_weight: float = 2.0
     exit_penalty: float = 10.0
     deviation_free: float = 0.0
+    lon_factor: float = 1.0
 
     def __post_init__(self):
         for f in fields(self):

@@ -54,8 +54,8 @@ O_COLS = O_TRUNCATED + 1
 
 # --- episode parameters (float64 vector ``ep``) ---
 (E_THROTTLE, E_FRAME, E_DT, E_THRUST, E_MDOT, E_ISP_G0, E_DV_MAX, E_MAX_STEPS, E_TERMINATE, E_RTOL, E_MAX_STEP_S,
- E_MAX_INT_STEPS, E_LON_HW, E_LAT_HW, E_RAD_HW, E_ALIVE, E_W_DV, E_W_DEV, E_W_OUT, E_EXIT, E_DEV_FREE) = range(21)
-E_SIZE = 21
+ E_MAX_INT_STEPS, E_LON_HW, E_LAT_HW, E_RAD_HW, E_ALIVE, E_W_DV, E_W_DEV, E_W_OUT, E_EXIT, E_DEV_FREE, E_LON_FACTOR) = range(22)
+E_SIZE = 22
 NOISE_CHUNK = 64  # GPS-fix noise is drawn per satellite in chunks of this many fixes
 
 
@@ -147,7 +147,7 @@ def step_batch_nb(actions, state, out, ep, mi, mf, gcoef, frame_meta, frame_valu
         o[O_OUT_RAD] = out_rad
         o[O_TERMINATED] = term
         o[O_TRUNCATED] = trunc
-        dev = _deviation_cost(lon_n, ep[E_DEV_FREE]) + _deviation_cost(lat_n, ep[E_DEV_FREE])
+        dev = ep[E_LON_FACTOR] * _deviation_cost(lon_n, ep[E_DEV_FREE]) + _deviation_cost(lat_n, ep[E_DEV_FREE])
         o[O_REWARD] = (ep[E_ALIVE] - ep[E_W_DV] * dv / ep[E_DV_MAX] - ep[E_W_DEV] * dev
                        - ep[E_W_OUT] * outside - ep[E_EXIT] * term)
 
@@ -230,8 +230,9 @@ class Engine:
         ep[E_LON_HW] = w.lon_halfwidth_deg
         ep[E_LAT_HW] = w.lat_halfwidth_deg
         ep[E_RAD_HW] = -1.0 if w.radial_halfwidth_m is None else w.radial_halfwidth_m
-        ep[E_ALIVE], ep[E_W_DV], ep[E_W_DEV], ep[E_W_OUT], ep[E_EXIT], ep[E_DEV_FREE] = (
-            rw.alive, rw.dv_weight, rw.deviation_weight, rw.outside_weight, rw.exit_penalty, rw.deviation_free)
+        ep[E_ALIVE], ep[E_W_DV], ep[E_W_DEV], ep[E_W_OUT], ep[E_EXIT], ep[E_DEV_FREE], ep[E_LON_FACTOR] = (
+            rw.alive, rw.dv_weight, rw.deviation_weight, rw.outside_weight, rw.exit_penalty, rw.deviation_free,
+            rw.lon_factor)
         self._ep = ep
         self.state = np.zeros((n, S_COLS))
         self.out = np.zeros((n, O_COLS))

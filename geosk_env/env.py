@@ -60,11 +60,12 @@ class GeoSKEnv(gym.Env):
     (15 m radial, 2.5 m along-track and cross-track, 0.05 m/s each velocity axis), drawn from `np_random`.
 
     ## Rewards
-    `r = alive − w_dv·ΔV/ΔV_max − w_dev·[f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] − exit_penalty·[terminated]`
+    `r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] − exit_penalty·[terminated]`
     with the TRUE longitude and latitude errors λ, φ, ΔV this step from the rocket equation,
     ΔV_max = F/m₀·Δt, and f(x) = ((|x| − b)⁺/(1 − b))², b = deviation_free (a free band, as a fraction of the
-    half-width; f(x) = x² for b = 0). Defaults: alive 1, w_dv 1, w_dev 0.5, w_out 2, exit_penalty 10,
-    deviation_free 0 (``reward=`` mapping).
+    half-width; f(x) = x² for b = 0), c_λ = lon_factor (the longitude term's weight relative to the latitude's).
+    Defaults: alive 1, w_dv 1, w_dev 0.5, w_out 2, exit_penalty 10, deviation_free 0, lon_factor 1 (``reward=``
+    mapping).
 
     ## Starting State
     The station point (at rest in ITRF) at the start epoch, plus an injection error drawn with the GPS
@@ -96,7 +97,7 @@ class GeoSKEnv(gym.Env):
     | gps_noise | Table 3 | radial_m, along_m, cross_m, radial_mps, along_mps, cross_mps |
     | injection, injection_offset | "gps", zeros | "gps", "none" or "offset" (RSW m, m, m, m/s, m/s, m/s) |
     | action_mode, action_frame | "throttle", "RSW" | see Action Space |
-    | reward | see Rewards | alive, dv_weight, deviation_weight, outside_weight, exit_penalty, deviation_free |
+    | reward | see Rewards | alive, dv_weight, deviation_weight, outside_weight, exit_penalty, deviation_free, lon_factor |
     | terminate_on_exit | True | end the episode on leaving the window |
     | integrator | DOP853 defaults | rtol, atol_position_m, atol_velocity_mps, max_step_s |
 

@@ -336,11 +336,11 @@ def test_observation_noise_has_the_gps_sigmas():
     assert abs(np.mean(err[:, 0])) < 4 * sig.radial_m / math.sqrt(200)
 
 
-@pytest.mark.parametrize("free", [0.0, 0.5])
-def test_reward_is_the_documented_formula(free):
-    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside], from the info of each step."""
+@pytest.mark.parametrize("free, lon_factor", [(0.0, 1.0), (0.5, 1.0), (0.0, 4.0)])
+def test_reward_is_the_documented_formula(free, lon_factor):
+    """r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside], from each step's info."""
     rw = dict(alive=1.0, dv_weight=2.5, deviation_weight=1.0, outside_weight=2.0, exit_penalty=10.0,
-              deviation_free=free)
+              deviation_free=free, lon_factor=lon_factor)
     # 50 km along-track (~0.068° of a ±0.1° window): outside the free band when b = 0.5
     env = GeoSKEnv(reward=rw, injection="offset", injection_offset=(0.0, 5e4, 0.0, 0.0, 0.0, 0.0), **SHORT)
     env.reset(seed=0)
@@ -353,7 +353,7 @@ def test_reward_is_the_documented_formula(free):
     devs = []
     for a in ([0.3, 0.2, -0.5], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]):
         _, reward, _, _, info = env.step(np.array(a, np.float32))
-        dev = f(info["lon_err_deg"] / w.lon_halfwidth_deg) + f(info["lat_err_deg"] / w.lat_halfwidth_deg)
+        dev = lon_factor * f(info["lon_err_deg"] / w.lon_halfwidth_deg) + f(info["lat_err_deg"] / w.lat_halfwidth_deg)
         devs.append(dev)
         expected = (rw["alive"] - rw["dv_weight"] * info["dv_mps"] / dv_max - rw["deviation_weight"] * dev
                     - rw["outside_weight"] * info["outside_window"])
