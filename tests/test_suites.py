@@ -281,3 +281,43 @@ def test_the_oracle_is_listed_as_a_bound_never_ranked():
     out = rank([entry("mpc", 0.97), entry("oracle", 0.95), entry("ppo", 1.25)])
     assert [(e["policy"], e["rank"]) for e in out] == [("mpc", 1), ("ppo", 2), ("oracle", None)]
     assert out[-1]["status"] == BOUNDS["oracle"]
+
+
+def test_suite_default_policy_set():
+    """--suite without --policy: every default policy but the four left out (recorded with the reason)."""
+    from agents.benchmark.cli import SUITE_SKIPPED, default_policies, default_suite_policies, parse_args
+
+    assert set(SUITE_SKIPPED) <= set(default_policies())
+    assert default_suite_policies() == [p for p in default_policies() if p not in SUITE_SKIPPED]
+    assert {"mpc", "oracle", "tpm-case1", "tpm-case2b+nav", "lqr"} <= set(default_suite_policies())
+    a = parse_args(["--suite", "test"])
+    assert a.policies == default_suite_policies() and not a.policy_given
+    a = parse_args(["--suite", "test", "--policy", "tpm-case2,lqr"])
+    assert a.policies == ["tpm-case2", "lqr"] and a.policy_given
+    assert parse_args([]).policies == default_policies()  # the single-scenario default is unchanged
+
+
+def test_suite_scenario_folder_is_what_its_recorded_command_writes(tmp_path):
+    """One pool runs every scenario's episodes; each scenario's metrics.json must still be exactly what the
+    single-scenario command it records (scenario.command) produces: same runs, same yardstick."""
+    import shlex
+
+    out = tmp_path / "suite"
+    rc = evaluate_main(["--scenario", "test-143e-2034,test-13e-2031-eutelsat", "--days", "0.125", "--seeds", "0,1",
+                        "--policy", "lqr,tpm-case2b", "--workers", "2", "--quiet", "--no-traces", "--no-report",
+                        "--out", str(out)])
+    assert rc == 0
+    rec = json.loads((out / "suite.json").read_text())
+    assert rec["done"] == ["test-143e-2034", "test-13e-2031-eutelsat"] and rec["left_out_of_default"] == {}
+    for name in rec["done"]:
+        doc = json.loads((out / name / "metrics.json").read_text())
+        argv = shlex.split(doc["scenario"]["command"])[2:]
+        assert argv[argv.index("--out") + 1] == str(out / name)
+        argv[argv.index("--out") + 1] = str(tmp_path / f"alone-{name}")
+        assert evaluate_main(argv + ["--quiet", "--workers", "1"]) == 0
+        alone = json.loads((tmp_path / f"alone-{name}" / "metrics.json").read_text())
+        assert alone["scenario"]["config"] == doc["scenario"]["config"]
+        assert alone["ideal_dv"] == doc["ideal_dv"]
+        strip = ("wall_s",)
+        assert ([{k: v for k, v in r.items() if k not in strip} for r in alone["runs"]]
+                == [{k: v for k, v in r.items() if k not in strip} for r in doc["runs"]])

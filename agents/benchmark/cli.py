@@ -35,7 +35,6 @@ Ctrl-C stops the worker processes at once and exits 130.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import shlex
 import sys
@@ -81,12 +80,29 @@ def default_policies() -> list[str]:
     return list(DEFAULT_BASELINES) + released_agents()
 
 
+# Left out of a suite run's default set (``--policy`` still runs them): on the train scenario, the default one-year
+# evaluation (docs/reports/year), the first three leave the window all year round and the fourth is dominated.
+SUITE_SKIPPED = {
+    "tpm-case2": "leaves the window on the train scenario (138 violations, 0.163 deg; the 'b' variant holds it)",
+    "tpm-case3": "leaves the window on the train scenario (463 violations, 0.288 deg; the 'b' variant holds it)",
+    "tpm-case2+nav": "leaves the window on the train scenario (106 violations; tpm-case2b+nav holds it)",
+    "tpm-case1b": "dominated on the train scenario by tpm-case1+nav (116.2 vs 72.1 m/s/yr, both within 0.021 deg)",
+}
+
+
+def default_suite_policies() -> list[str]:
+    """``evaluate.py --suite``'s default: :func:`default_policies` without :data:`SUITE_SKIPPED` (chosen on the train
+    scenario), so that the test suite runs in ~20 min on 2 cores (docs/benchmark.md "Cost")."""
+    return [p for p in default_policies() if p not in SUITE_SKIPPED]
+
+
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("--policy", default=",".join(default_policies()),
                    help="comma-separated policy names, e.g. tpm-case2b,tpm-case2b+nav,lqr-raw (NAME+nav: a baseline "
-                        "behind the navigation filter; default: the baselines and the released agents). A name "
+                        "behind the navigation filter; default: the baselines and the released agents; with "
+                        "--suite/--scenario without tpm-case2, tpm-case3, tpm-case2+nav, tpm-case1b). A name "
                         "with a '/', ending in .zip or starting with '.' is a run folder or model file; any other "
                         "name is a baseline, else a released agent (a folder of that name here is not used: "
                         "write ./NAME)")
@@ -123,6 +139,9 @@ def parse_args(argv=None) -> argparse.Namespace:
         a.seeds = [0]
         if a.policy == p.get_default("policy"):  # three baselines and the released agents
             a.policy = ",".join(["tpm-case2", "lqr", "tpm-case2+nav"] + released_agents())
+    a.policy_given = a.policy != p.get_default("policy")
+    if (a.suite or a.scenario) and not a.policy_given and not a.smoke:
+        a.policy = ",".join(default_suite_policies())
     a.policies = [s.strip() for s in a.policy.split(",") if s.strip()]
     if not a.policies:
         p.error("--policy is empty")
@@ -151,9 +170,8 @@ def main(argv=None) -> int:
     from geosk_env.resources import resolve_config_path
 
     from .episodes import evaluation_config
-    from .metrics import summarize
     from .registry import resolve_policy
-    from .runner import DAY_S, check_unique, evaluate_policies
+    from .runner import DAY_S, check_unique, evaluate_policies, write_evaluation
     from .staging import StagedOutput
 
     try:
@@ -180,22 +198,9 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             rows = evaluate_policies(a.policies, a.seeds, scenario, workers=a.workers, trace_dir=trace_dir,
                                      verbose=not a.quiet, precheck=False, backend=a.backend, address=a.address)
-            from geosk_env.dynamics.ideal_dv import scenario_yardstick
-
             cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in (sys.argv[1:] if argv is None else argv))
-            doc = {
-                "scenario": {"epoch": scenario.epoch, "days": a.days, "seeds": a.seeds, "policies": a.policies,
-                             "command": cmd, "config": scenario.to_dict()},
-                "ideal_dv": scenario_yardstick(scenario, a.days),
-                "runs": rows,
-                "summary": summarize(rows),
-                "wall_s": time.perf_counter() - t0,
-            }
-            (stage.path / "metrics.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
-            if not a.no_report:
-                from .report import write_report
-
-                write_report(stage.path, plots=not a.no_traces)
+            doc = write_evaluation(stage.path, scenario, a.days, a.seeds, a.policies, rows, cmd,
+                                   time.perf_counter() - t0, report=not a.no_report, plots=not a.no_traces)
             stage.commit()
     except (ValueError, OSError) as e:
         print(f"evaluate.py: error: {e} (nothing written: {a.out} is as it was)", file=sys.stderr)

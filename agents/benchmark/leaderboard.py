@@ -189,7 +189,7 @@ def build_leaderboard(folder: Path) -> dict[str, Any]:
     return {"suite": rec["suite"], "description": rec.get("description", ""), "seeds": rec["seeds"],
             "partial": missing,
             "command": rec.get("command", ""), "policies": policies, "scenarios": scen_info,
-            "has_limit": has_limit, "limit_ratio": ratio,
+            "has_limit": has_limit, "limit_ratio": ratio, "left_out_of_default": rec.get("left_out_of_default", {}),
             # an interrupted run: the suite-wide board over the scenarios that finished ("partial" lists the rest)
             "suite_board": rank(aggregate(finished or per, policies)),
             "scenario_boards": {name: rank(ents) for name, ents in per.items()}}
@@ -269,6 +269,9 @@ def write_leaderboard(folder: Path, plot: bool = True) -> dict[str, Path]:
              "Ranking: among the policies that ran on every scenario with every seed and never left the window "
              "(zero violations), by mean ΔV / ideal; the others follow unranked with the reason "
              "(docs/benchmark.md).", "",
+             *([("Left out of the suite's default policy set (run them with `--policy`): "
+                 + "; ".join(f"`{k}`: {v}" for k, v in board["left_out_of_default"].items()) + "."), ""]
+               if board.get("left_out_of_default") else []),
              *([f"**Partial run**: no results for {', '.join(board['partial'])}; the suite-wide board covers the "
                 f"other scenarios only.", ""] if board["partial"] else []),
              "## Over the suite", "",

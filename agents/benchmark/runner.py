@@ -70,8 +70,10 @@ def _job(name: str, seed: int, base_dict: dict[str, Any], trace_dir: str | None,
     return row
 
 
-def _job_star(args: tuple) -> tuple[tuple[str, int], dict[str, Any]]:
-    return (args[0], args[1]), _job(*args)
+def _call(task: tuple) -> tuple[Any, Any]:
+    """A pool task ``(key, function, args)`` → ``(key, function(*args))`` (top-level, so it pickles)."""
+    key, fn, args = task
+    return key, fn(*args)
 
 
 def _worker_init() -> None:
@@ -83,6 +85,26 @@ def _worker_init() -> None:
         os.environ[var] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
+
+
+def run_tasks(tasks: Sequence[tuple[Any, Any, tuple]], workers: int, on_result) -> None:
+    """Run ``tasks`` (``(key, function, args)``, picklable) in ``workers`` processes, calling ``on_result(key, value)``
+    in this process as each one finishes (in any order); in this process when ``workers`` <= 1 or one task.
+
+    A failed task or Ctrl-C terminates the workers at once (the queued tasks never start) and re-raises here.
+    """
+    if workers <= 1 or len(tasks) <= 1:
+        for key, fn, args in tasks:
+            on_result(key, fn(*args))
+        return
+    # spawn, not fork: the parent may hold torch (an RL agent was loaded to check it), whose threads deadlock a
+    # forked child. multiprocessing.Pool, not ProcessPoolExecutor: leaving the ``with`` block on an exception
+    # (a failed job, Ctrl-C) calls Pool.terminate(), which kills the workers at once; the executor's shutdown
+    # would wait for every queued job. chunksize 1: jobs last 2-30 s each, in the order given.
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(processes=min(workers, len(tasks)), initializer=_worker_init) as pool:
+        for key, value in pool.imap_unordered(_call, list(tasks), chunksize=1):
+            on_result(key, value)
 
 
 def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, workers: int = 1,
@@ -118,17 +140,34 @@ def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, wor
 
         for key, row in run_jobs_ray(jobs, base_dict, td, verbose, workers=workers, address=address):
             done(key, row)
-    elif workers <= 1 or len(jobs) == 1:
-        for key in jobs:
-            done(key, _job(key[0], key[1], base_dict, td, verbose))
     else:
-        # spawn, not fork: the parent may hold torch (an RL agent was loaded to check it), whose threads deadlock a
-        # forked child. multiprocessing.Pool, not ProcessPoolExecutor: leaving the ``with`` block on an exception
-        # (a failed job, Ctrl-C) calls Pool.terminate(), which kills the workers at once; the executor's shutdown
-        # would wait for every queued job.
-        ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(processes=min(workers, len(jobs)), initializer=_worker_init) as pool:
-            args = [(n, s, base_dict, td, verbose) for n, s in jobs]
-            for key, row in pool.imap_unordered(_job_star, args):
-                done(key, row)
+        run_tasks([(key, _job, (key[0], key[1], base_dict, td, verbose)) for key in jobs], workers, done)
     return [results[k] for k in jobs]
+
+
+def write_evaluation(folder: Path, scenario: GeoSKConfig, days: float, seeds: Sequence[int], policies: Sequence[str],
+                     rows: list[dict[str, Any]], command: str, wall_s: float, *, ideal_dv: dict | None = None,
+                     report: bool = True, plots: bool = True) -> dict[str, Any]:
+    """Write one evaluation folder's ``metrics.json`` (the scenario flown, the yardstick, the runs, the summary) and,
+    with ``report``, its report; returns the document. ``ideal_dv``: the scenario's yardstick if already computed
+    (:func:`geosk_env.dynamics.ideal_dv.scenario_yardstick` of ``scenario`` and ``days``)."""
+    import json
+
+    from geosk_env.dynamics.ideal_dv import scenario_yardstick
+
+    from .metrics import summarize
+
+    doc = {
+        "scenario": {"epoch": scenario.epoch, "days": days, "seeds": list(seeds), "policies": list(policies),
+                     "command": command, "config": scenario.to_dict()},
+        "ideal_dv": scenario_yardstick(scenario, days) if ideal_dv is None else ideal_dv,
+        "runs": rows,
+        "summary": summarize(rows),
+        "wall_s": wall_s,
+    }
+    (Path(folder) / "metrics.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
+    if report:
+        from .report import write_report
+
+        write_report(Path(folder), plots=plots)
+    return doc

@@ -254,21 +254,40 @@ def _config_arg(path: Path) -> str:
     return rel if not rel.startswith("..") else str(path)
 
 
+# Rough CPU seconds of one policy-year (benchmarks/bench_suite.py, docs/benchmark.md "Cost"): used only to start the
+# longest episodes first, so that the pool does not end on one long episode with the other workers idle.
+JOB_COST_S = {"mpc": 27.0, "oracle": 27.0, "sac": 14.0, "ppo": 13.0, "tpm-case2b+nav": 11.0, "tpm-case2+nav": 9.0,
+              "tpm-case1+nav": 7.0, "lqr+nav": 4.6, "lqr-raw": 2.8, "lqr": 2.4}
+DEFAULT_JOB_COST_S = 8.0  # the plain target point methods (6-8 s); an unknown agent counts as a TPM
+
+
 def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: Path, *, workers: int = 1,
               traces: bool = True, report: bool = True, quiet: bool = False, command: str = "",
-              days: float | None = None) -> int:
+              days: float | None = None, left_out: Mapping[str, str] | None = None) -> int:
     """Evaluate ``policies`` × ``seeds`` on every scenario of ``suite`` into ``out/<scenario>/``, then the leaderboard
-    (``out/leaderboard.{md,json,csv,png}``) and ``out/report.{md,html}``. Returns the exit code (0 ok, 2 bad input).
+    (``out/leaderboard.{md,json,csv,png}``) and ``out/report.{md,html}``. Returns the exit code (0 ok, 2 bad input,
+    130 interrupted).
 
-    ``days`` shortens every scenario to that length (quick checks; default: each scenario's own ``episode_days``).
+    Every episode of every scenario, and each scenario's ideal ΔV, is one task of ONE worker pool (the per-scenario
+    pools of a loop left the workers idle during each pool's start-up, the ideal ΔV, the report and the tail of its
+    last episodes). A scenario's folder is written, all or nothing (:mod:`agents.benchmark.staging`), as soon as its
+    last episode is in, while the pool goes on with the next scenarios; its ``metrics.json`` is what the
+    single-scenario command in its ``scenario.command`` writes. ``days`` shortens every scenario to that length
+    (quick checks; default: each scenario's own ``episode_days``). ``left_out``: default policies not run, with
+    the reason (recorded in ``suite.json``).
     """
-    from .cli import main as evaluate_one
+    from contextlib import ExitStack
+
+    from geosk_env.dynamics.ideal_dv import scenario_yardstick
+
+    from .runner import _job, check_unique, run_tasks, write_evaluation
+    from .staging import StagedOutput
 
     check_policy_names(policies)  # an unknown name fails here, not as "not run" on every scenario
+    check_unique(list(policies), list(seeds))
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a folder")
-    out.mkdir(parents=True, exist_ok=True)
 
     def length(scn: Scenario) -> float:
         return scn.days if days is None else float(days)
@@ -278,8 +297,9 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
                               "scenarios": [{"name": s.name, "file": f"{SCENARIO_DIR}/{s.name}.yaml",
                                              "summary": s.summary(length(s)), "days": length(s)}
                                             for s in suite.scenarios],
-                              "not_run": {}, "done": [], "wall_s": {}}
-    t_all = time.perf_counter()
+                              "not_run": {}, "done": [], "finished_s": {}, "workers": workers,
+                              "left_out_of_default": dict(left_out or {})}
+    plan = []  # (scenario, its evaluation config, the policies that fly it), every refusal known before any run
     for scn in suite.scenarios:
         cfg = scn.evaluation_config().with_overrides(episode_days=length(scn))
         fit, skip = [], {}
@@ -290,25 +310,84 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
             else:
                 skip[p] = why
         record["not_run"][scn.name] = skip
+        plan.append((scn, cfg, fit))
         if not quiet:
             print(f"== {suite.name}: {scn.name} ({scn.summary(length(scn))}): {len(fit)} policies x {len(seeds)} seeds"
                   + (f"; not run: {', '.join(skip)}" if skip else ""), file=sys.stderr, flush=True)
-        if not fit:
-            record["done"].append(scn.name)
-            _write_record(out, record)
-            continue
-        argv = ["--config", _config_arg(scn.path), "--days", repr(length(scn)), "--policy", ",".join(fit),
-                "--seeds", ",".join(map(str, seeds)), "--out", str(out / scn.name), "--workers", str(workers)]
-        argv += (["--no-traces"] if not traces else []) + (["--no-report"] if not report else [])
-        argv += ["--quiet"] if quiet else []
-        t0 = time.perf_counter()
-        rc = evaluate_one(argv)
-        record["wall_s"][scn.name] = time.perf_counter() - t0
-        if rc != 0:
-            return rc
-        record["done"].append(scn.name)
-        _write_record(out, record)  # after every scenario: an interrupted run keeps its record (and --report works)
-    record["wall_s"]["total"] = time.perf_counter() - t_all
+    out.mkdir(parents=True, exist_ok=True)
+    t_all = time.perf_counter()
+    try:
+        with ExitStack() as stack:
+            stages, trace_dirs, tasks = {}, {}, []
+            for scn, cfg, fit in plan:
+                if not fit:
+                    continue
+                stages[scn.name] = stack.enter_context(StagedOutput(out / scn.name))
+                trace_dirs[scn.name] = None
+                if traces:
+                    trace_dirs[scn.name] = stages[scn.name].path / "traces"
+                    trace_dirs[scn.name].mkdir()
+                tasks.append(((scn.name, "ideal", 0), scenario_yardstick, (cfg, length(scn))))
+            for scn, cfg, fit in plan:  # scenario by scenario (so they finish in turn), the longest episodes first
+                order = sorted(fit, key=lambda n: -JOB_COST_S.get(n, DEFAULT_JOB_COST_S))
+                td = None if trace_dirs.get(scn.name) is None else str(trace_dirs[scn.name])
+                tasks += [((scn.name, n, int(sd)), _job, (n, int(sd), cfg.to_dict(), td, False))
+                          for n in order for sd in seeds]
+            pending = {scn.name: len(fit) * len(seeds) + 1 for scn, cfg, fit in plan if fit}
+            results: dict[str, dict] = {name: {} for name in pending}
+            n_done = [0]
+
+            def finish(scn: Scenario, cfg: GeoSKConfig, fit: list[str]) -> None:
+                res = results[scn.name]
+                rows = [res[(n, int(sd))] for n in fit for sd in seeds]
+                argv = ["--config", _config_arg(scn.path), "--days", repr(length(scn)), "--policy", ",".join(fit),
+                        "--seeds", ",".join(map(str, seeds)), "--out", str(out / scn.name)]
+                argv += (["--no-traces"] if not traces else []) + (["--no-report"] if not report else [])
+                import shlex
+
+                cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in argv)
+                stage = stages[scn.name]
+                write_evaluation(stage.path, cfg, length(scn), seeds, fit, rows, cmd, time.perf_counter() - t_all,
+                                 ideal_dv=res["ideal"], report=report, plots=traces)
+                stage.commit()
+                record["done"].append(scn.name)
+                record["finished_s"][scn.name] = time.perf_counter() - t_all
+                _write_record(out, record)  # after every scenario: an interrupted run keeps its record
+                if not quiet:
+                    print(f"wrote {out / scn.name / 'metrics.json'} ({record['finished_s'][scn.name]:.0f} s)",
+                          file=sys.stderr, flush=True)
+
+            by_name = {scn.name: (scn, cfg, fit) for scn, cfg, fit in plan}
+
+            def on_result(key: tuple[str, str, int], value: Any) -> None:
+                name, what, sd = key
+                if what == "ideal":
+                    results[name]["ideal"] = value
+                else:
+                    results[name][(what, sd)] = value
+                    n_done[0] += 1
+                    if not quiet:
+                        print(f"[{n_done[0]}/{len(tasks) - len(pending)}] {name}: {what} seed {sd}: "
+                              f"{value['dv_mps_per_year']:.2f} m/s/yr, max|lon| {value['max_abs_lon_err_deg']:.4f} deg, "
+                              f"max|lat| {value['max_abs_lat_err_deg']:.4f} deg, {value['violations']} violations "
+                              f"({value['wall_s']:.1f} s)", file=sys.stderr, flush=True)
+                pending[name] -= 1
+                if pending[name] == 0:
+                    finish(*by_name[name])
+
+            for scn, cfg, fit in plan:
+                if not fit:
+                    record["done"].append(scn.name)
+            run_tasks(tasks, workers, on_result)
+    except KeyboardInterrupt:
+        print(f"evaluate.py: interrupted: the worker processes were stopped; the scenarios written so far are in "
+              f"{out} (suite.json lists them), the others were not touched", file=sys.stderr)
+        return 130
+    except (ValueError, OSError) as e:
+        print(f"evaluate.py: error: {e} (the scenarios written before it are listed in {out / 'suite.json'})",
+              file=sys.stderr)
+        return 2
+    record["wall_s"] = time.perf_counter() - t_all
     _write_record(out, record)
     from .leaderboard import write_leaderboard
 
@@ -318,7 +397,7 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
 
         write_suite_report(out)
     if not quiet:
-        print(f"wrote {out / 'leaderboard.md'} ({record['wall_s']['total']:.0f} s)", file=sys.stderr)
+        print(f"wrote {out / 'leaderboard.md'} ({record['wall_s']:.0f} s)", file=sys.stderr)
     return 0
 
 
@@ -336,6 +415,8 @@ def suite_main(a: Any, argv: Sequence[str] | None = None) -> int:
     """
     import shlex
 
+    from .cli import SUITE_SKIPPED
+
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         if a.suite and a.scenario:
@@ -348,7 +429,8 @@ def suite_main(a: Any, argv: Sequence[str] | None = None) -> int:
         days = a.days if (a.smoke or any(x == "--days" or x.startswith("--days=") for x in args)) else None
         cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in args)
         return run_suite(suite, a.policies, a.seeds, a.out, workers=a.workers, traces=not a.no_traces,
-                         report=not a.no_report, quiet=a.quiet, command=cmd, days=days)
+                         report=not a.no_report, quiet=a.quiet, command=cmd, days=days,
+                         left_out=None if a.policy_given or a.smoke else SUITE_SKIPPED)
     except (ValueError, FileNotFoundError) as e:
         print(f"evaluate.py: error: {e}", file=sys.stderr)
         return 2
