@@ -5,7 +5,9 @@
 Names: :mod:`agents.benchmark.registry`; the episode: :mod:`agents.benchmark.episodes`; the rows:
 :func:`agents.benchmark.metrics.episode_metrics`, plus what was flown: ``env_config`` (the full env config of the
 run: the scenario with the policy's ``policy_env`` on top), ``policy_env`` (the action settings the policy imposes,
-:data:`agents.benchmark.registry.POLICY_ENV_KEYS`) and ``policy_source`` (``baseline`` or the agent's path).
+:data:`agents.benchmark.registry.POLICY_ENV_KEYS`), ``policy_source`` (``baseline`` or the agent's path; a
+released agent's relative to the package: ``agents/released/ppo``) and, for an agent, ``policy_sha256`` (its model
+file).
 
 Every name is resolved, and every (policy, seed) pair checked unique, before anything runs. Ctrl-C
 (KeyboardInterrupt) in the parent stops at once: the worker processes ignore SIGINT and are terminated, the queued
@@ -64,10 +66,34 @@ def _job(name: str, seed: int, base_dict: dict[str, Any], trace_dir: str | None,
     row = episode_metrics(trace)
     row["env_config"] = cfg.to_dict()
     row["policy_env"] = dict(r.policy_env)
-    row["policy_source"] = r.source
+    row["policy_source"] = display_source(r.source)
+    if r.source != "baseline":  # which weights flew: a committed report can be checked against the released files
+        row["policy_sha256"] = model_sha256(r.source)
     if trace_dir is not None:
         trace.save(Path(trace_dir) / trace_file_name(name, seed))
     return row
+
+
+def display_source(source: str) -> str:
+    """``source`` as a report records it: a path inside the installed package relative to its root (so that a
+    committed report names ``agents/released/ppo``, not the machine's checkout), any other path as given."""
+    if source == "baseline":
+        return source
+    root = Path(__file__).resolve().parents[2]  # the folder holding the ``agents`` package
+    try:
+        return Path(source).resolve().relative_to(root).as_posix()
+    except ValueError:
+        return source
+
+
+def model_sha256(source: str | Path) -> str:
+    """SHA-256 of the model file a trained agent's ``source`` (run folder or ``.zip``) loads (``which="auto"``)."""
+    import hashlib
+
+    from ..rl.policy import _find_model
+
+    model_path, _ = _find_model(Path(source), "auto")
+    return hashlib.sha256(model_path.read_bytes()).hexdigest()
 
 
 def _call(task: tuple) -> tuple[Any, Any]:

@@ -1,0 +1,87 @@
+"""The committed reports (docs/reports/year, docs/reports/test) are what today's commands produce on today's files.
+
+What the README and docs/benchmark.md quote comes from these folders, so they must not go stale silently: each
+must be a complete run of its documented command (suite, seeds, policy set, full length) on the scenario files as
+they are now, with the released agents' current weights (sha256), and its summary and leaderboard must be what the
+code computes from its own runs. Re-running the episodes is what the command does (~20 min); these checks read the
+committed files only.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from agents.benchmark.cli import default_policies, default_suite_policies
+from agents.benchmark.episodes import evaluation_config
+from agents.benchmark.leaderboard import build_leaderboard
+from agents.benchmark.metrics import summarize
+from agents.benchmark.registry import released_agents, resolve_rl_path, with_policy_env
+from agents.benchmark.suites import load_suite
+from geosk_env.config import GeoSKConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+YEAR = ROOT / "docs" / "reports" / "year"
+TEST = ROOT / "docs" / "reports" / "test"
+
+pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")  # epochs past the leap-second / EOP tables
+
+
+def _json(path: Path):
+    return json.loads(path.read_text())
+
+
+def _roundtrip(x):
+    return json.loads(json.dumps(x, default=str))
+
+
+def _released_sha256() -> dict[str, str]:
+    from agents.rl.policy import _find_model
+
+    out = {}
+    for name in released_agents():
+        model, _ = _find_model(resolve_rl_path(name), "auto")
+        out[f"agents/released/{name}"] = hashlib.sha256(model.read_bytes()).hexdigest()
+    return out
+
+
+def check_evaluation_folder(folder: Path, scenario: GeoSKConfig, days: float, policies: list[str]) -> dict:
+    """One evaluation folder: the scenario flown, every (policy, seed), the weights, the summary."""
+    doc = _json(folder / "metrics.json")
+    sc = doc["scenario"]
+    assert sc["config"] == _roundtrip(scenario.to_dict()), f"{folder}: flown on another scenario than the file's"
+    assert float(sc["days"]) == days and sc["seeds"] == [0, 1, 2], folder
+    assert sc["policies"] == policies, f"{folder}: policy set {sc['policies']} is not the command's {policies}"
+    assert [(r["policy"], r["seed"]) for r in doc["runs"]] == [(p, s) for p in policies for s in (0, 1, 2)]
+    sha = _released_sha256()
+    for r in doc["runs"]:
+        assert r["env_config"] == _roundtrip(with_policy_env(scenario, r["policy_env"], r["policy"]).to_dict())
+        if r["policy_source"] != "baseline":  # a released agent: the weights that flew are the ones shipped now
+            assert r["policy_sha256"] == sha[r["policy_source"]], (
+                f"{folder}: {r['policy']} flew other weights than {r['policy_source']} has now: re-run the report")
+    assert doc["summary"] == _roundtrip(summarize(doc["runs"])), f"{folder}: summary is not that of its runs"
+    assert doc["ideal_dv"]["ideal_mps_per_year"] > 0
+    return doc
+
+
+def test_year_report_is_the_default_command_on_todays_files():
+    """docs/reports/year = `python evaluate.py --out docs/reports/year` (the default scenario, every policy)."""
+    check_evaluation_folder(YEAR, evaluation_config(GeoSKConfig(), 365.0), 365.0, default_policies())
+
+
+def test_test_suite_report_is_the_release_command_on_todays_files():
+    """docs/reports/test = `python evaluate.py --suite test --out docs/reports/test`: every test scenario at full
+    length, seeds 0-2, the suite's default policy set, and a leaderboard that is the one its runs give."""
+    rec = _json(TEST / "suite.json")
+    suite = load_suite("test")
+    assert rec["suite"] == "test" and rec["days"] is None and rec["seeds"] == [0, 1, 2]
+    assert [s["name"] for s in rec["scenarios"]] == suite.names and rec["done"] == suite.names
+    assert rec["policies"] == default_suite_policies()
+    assert all(not why for why in rec["not_run"].values()), rec["not_run"]
+    for scn in suite.scenarios:
+        check_evaluation_folder(TEST / scn.name, scn.evaluation_config(), scn.days, rec["policies"])
+    assert _json(TEST / "leaderboard.json") == _roundtrip(build_leaderboard(TEST))
+    for f in ("leaderboard.md", "leaderboard.csv", "leaderboard.png", "report.html", "report.md", "pareto.png"):
+        assert (TEST / f).is_file(), f
