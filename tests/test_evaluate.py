@@ -182,3 +182,20 @@ def test_cli_smoke_mode(tmp_path):
     doc = json.loads((tmp_path / "s" / "metrics.json").read_text())
     assert [x["policy"] for x in doc["runs"]] == ["tpm-case2", "lqr", "tpm-case2+nav", *RELEASED]
     assert all(x["days"] == pytest.approx(2.0) and x["seed"] == 0 for x in doc["runs"])
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac"])
+def test_agent_fast_path_gives_sb3_predict_actions_bit_for_bit(name):
+    """RLPolicy skips SB3's per-call predict() overhead; its actions must be SB3's deterministic predict() exactly,
+    for in-range and saturating network inputs, one row or a batch."""
+    from agents.benchmark.registry import resolve_policy
+
+    pol = resolve_policy(name, evaluation_config(days=1.0)).policy
+    rng = np.random.default_rng(7)
+    x = (rng.standard_normal((64, pol.model.observation_space.shape[0])) * np.r_[np.ones(32), np.full(32, 8.0)][:, None]
+         ).astype(np.float32)
+    want = pol.model.predict(x, deterministic=True)[0]
+    assert np.array_equal(pol._network_actions(x), want)
+    for row in x[:4]:  # one row at a time, as an episode runs (torch's batched and single-row sums may round apart)
+        assert np.array_equal(pol._network_actions(row[None]), pol.model.predict(row[None], deterministic=True)[0])
+    assert np.abs(want).max() <= 1.0 and not pol.model.policy.training

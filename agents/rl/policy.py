@@ -112,8 +112,28 @@ class RLPolicy(Policy):
 
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x, state = self.network_input(obs, state)
-        actions, _ = self.model.predict(x, deterministic=self._deterministic)
+        actions = self._network_actions(x)
         return np.asarray(actions, dtype=np.float32).reshape(-1, 3), state
+
+
+    def _network_actions(self, x: np.ndarray) -> np.ndarray:
+        """``model.predict(x, deterministic)`` without its per-call overhead: SB3's ``predict`` switches every module
+        to eval mode and re-checks the input on each call, 40 % of an agent's evaluation step here. The same torch
+        operations in the same order (``policy._predict``, then SB3's clip or unscale of a Box action), so the
+        same actions bit for bit (tests/test_evaluate.py)."""
+        import torch as th
+
+        pol = self.model.policy
+        if pol.training:
+            pol.set_training_mode(False)
+        with th.no_grad():
+            obs = th.as_tensor(np.asarray(x).reshape((-1, *pol.observation_space.shape)), device=pol.device)
+            actions = pol._predict(obs, deterministic=self._deterministic).cpu().numpy()
+        space = pol.action_space
+        actions = actions.reshape((-1, *space.shape))
+        if isinstance(space, spaces.Box):
+            actions = pol.unscale_action(actions) if pol.squash_output else np.clip(actions, space.low, space.high)
+        return actions
 
 
 def _one_line(space: spaces.Space) -> str:
