@@ -96,6 +96,12 @@ def model_sha256(source: str | Path) -> str:
     return hashlib.sha256(model_path.read_bytes()).hexdigest()
 
 
+def progress_line(label: str, row: dict[str, Any]) -> str:
+    """One finished episode, as the progress output prints it."""
+    return (f"{label}: {row['dv_mps_per_year']:.2f} m/s/yr, max|lon| {row['max_abs_lon_err_deg']:.4f} deg, "
+            f"max|lat| {row['max_abs_lat_err_deg']:.4f} deg, {row['violations']} violations ({row['wall_s']:.1f} s)")
+
+
 def _call(task: tuple) -> tuple[Any, Any]:
     """A pool task ``(key, function, args)`` → ``(key, function(*args))`` (top-level, so it pickles)."""
     key, fn, args = task
@@ -157,9 +163,8 @@ def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, wor
     def done(key, row):
         results[key] = row
         if verbose:
-            print(f"[{len(results)}/{len(jobs)}] {key[0]} seed {key[1]}: {row['dv_mps_per_year']:.2f} m/s/yr, "
-                  f"max|lon| {row['max_abs_lon_err_deg']:.4f} deg, max|lat| {row['max_abs_lat_err_deg']:.4f} deg, "
-                  f"{row['violations']} violations ({row['wall_s']:.1f} s)", file=sys.stderr, flush=True)
+            print(progress_line(f"[{len(results)}/{len(jobs)}] {key[0]} seed {key[1]}", row), file=sys.stderr,
+                  flush=True)
 
     if backend == "ray":
         from .ray_backend import run_jobs_ray

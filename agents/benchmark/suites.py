@@ -280,7 +280,7 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
 
     from geosk_env.dynamics.ideal_dv import scenario_yardstick
 
-    from .runner import _job, check_unique, run_tasks, write_evaluation
+    from .runner import _job, check_unique, progress_line, run_tasks, write_evaluation
     from .staging import StagedOutput
 
     check_policy_names(policies)  # an unknown name fails here, not as "not run" on every scenario
@@ -367,10 +367,8 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
                     results[name][(what, sd)] = value
                     n_done[0] += 1
                     if not quiet:
-                        print(f"[{n_done[0]}/{len(tasks) - len(pending)}] {name}: {what} seed {sd}: "
-                              f"{value['dv_mps_per_year']:.2f} m/s/yr, max|lon| {value['max_abs_lon_err_deg']:.4f} deg, "
-                              f"max|lat| {value['max_abs_lat_err_deg']:.4f} deg, {value['violations']} violations "
-                              f"({value['wall_s']:.1f} s)", file=sys.stderr, flush=True)
+                        print(progress_line(f"[{n_done[0]}/{len(tasks) - len(pending)}] {name}: {what} seed {sd}",
+                                            value), file=sys.stderr, flush=True)
                 pending[name] -= 1
                 if pending[name] == 0:
                     finish(*by_name[name])
