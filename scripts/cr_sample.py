@@ -1,6 +1,8 @@
-"""Keep a random sample of a cosmic-ray session's mutants (the rest are deleted before ``cosmic-ray exec``).
+"""Keep a random sample of a cosmic-ray session's mutants (the rest are deleted before ``cosmic-ray exec``), or
+print a random sample of a mutmut module's mutant names (to pass to ``mutmut run``).
 
     python scripts/cr_sample.py SESSION.sqlite N_PER_MODULE SEED
+    python scripts/cr_sample.py --mutmut mutants/agents/policies/tpm.py.meta N SEED
 
 The compiled kernels are too slow to mutation-test in full here (every mutant of an @njit source either recompiles
 for 30-60 s, or runs its tests with NUMBA_DISABLE_JIT=1); docs/reliability.md reports the sampled kill rates with
@@ -13,7 +15,19 @@ import sqlite3
 import sys
 
 
+def mutmut_sample(meta_path: str, n: int, seed: int) -> list[str]:
+    """``n`` mutant names drawn with ``random.Random(seed)`` from a mutmut 3 ``.meta`` file (sorted names)."""
+    import json
+    with open(meta_path) as f:
+        names = sorted(json.load(f)["exit_code_by_key"])
+    return sorted(random.Random(seed).sample(names, min(n, len(names))))
+
+
 def main(argv: list[str]) -> int:
+    if argv and argv[0] == "--mutmut":
+        picked = mutmut_sample(argv[1], int(argv[2]), int(argv[3]))
+        print("\n".join(picked))
+        return 0
     path, n, seed = argv[0], int(argv[1]), int(argv[2])
     con = sqlite3.connect(path)
     rows = con.execute("SELECT job_id, module_path FROM mutation_specs ORDER BY job_id").fetchall()
