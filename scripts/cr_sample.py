@@ -6,7 +6,8 @@ print a random sample of a mutmut module's mutant names (to pass to ``mutmut run
 
 The compiled kernels are too slow to mutation-test in full here (every mutant of an @njit source either recompiles
 for 30-60 s, or runs its tests with NUMBA_DISABLE_JIT=1); docs/reliability.md reports the sampled kill rates with
-this command. The sample is uniform per module, drawn with ``random.Random(SEED)``.
+this command. The sample is uniform per module, drawn with ``random.Random(SEED)`` from the mutations ordered by
+(module, operator, occurrence, position): the same seed gives the same sample from any session of the same source.
 """
 from __future__ import annotations
 
@@ -30,7 +31,10 @@ def main(argv: list[str]) -> int:
         return 0
     path, n, seed = argv[0], int(argv[1]), int(argv[2])
     con = sqlite3.connect(path)
-    rows = con.execute("SELECT job_id, module_path FROM mutation_specs ORDER BY job_id").fetchall()
+    # ordered by what the mutation IS (job ids are random UUIDs, new at every ``cosmic-ray init``), so that the same
+    # seed draws the same mutants from any session of the same source
+    rows = con.execute("SELECT job_id, module_path FROM mutation_specs ORDER BY module_path, operator_name, "
+                       "occurrence, start_pos_row, start_pos_col").fetchall()
     by_module: dict[str, list[str]] = {}
     for job, mod in rows:
         by_module.setdefault(mod, []).append(job)

@@ -136,3 +136,59 @@ def test_failures_return_their_status():
     with pytest.raises(RuntimeError):
         p.propagate(np.array([7.0e6, 0.0, 0.0]), np.zeros(3), 1000.0, np.array([0.0, 3000.0]))
     assert K.status_message(K.ERR_STEP_UNDERFLOW).startswith("the integration step size collapsed")
+
+
+def test_steps_through_an_eclipse_land_on_the_shadow_contacts():
+    """Two-body + SRP with the conical shadow, through a 70-min equinox eclipse of a GEO satellite: the integrator
+    shortens its steps to land on the penumbra/umbra contacts (where the lighting ratio has (t − t_c)^{3/2} ends).
+    Its end state equals a brute-force run with steps of at most 10 s to < 1 mm, and the SRP acceleration is zero in
+    the umbra and F_SRP = P·C_r·A/m in sunlight along the way."""
+    from geosk_env.dynamics.propagator import ForceModel
+
+    fm = ForceModel(degree=0, order=0, bodies=(), srp=True, shadow="conical")
+    sc = Spacecraft(mass_kg=2000.0, area_m2=60.0, cr=1.3, thrust_n=0.1, isp_s=1500.0, propellant_kg=100.0)
+    # the Sun at the March equinox is near the vernal equinox direction (+x): start 12° before the anti-Sun point
+    # of the equatorial GEO orbit (low-precision solar longitude ~1°, enough to place the eclipse in the window)
+    a = 42164.0e3
+    lon0 = math.radians(180.0 + 1.0 - 12.0)
+    v = math.sqrt(GM_EARTH_EGM96 / a)
+    r0 = a * np.array([math.cos(lon0), math.sin(lon0), 0.0])
+    v0 = v * np.array([-math.sin(lon0), math.cos(lon0), 0.0])
+    t_out = np.linspace(0.0, 5400.0, 91)
+    fast = Propagator("2024-03-21T12:00:00Z", (0.0, 6000.0), fm, sc, TIGHT).propagate(r0, v0, 2000.0, t_out)
+    fine_int = IntegratorSettings(rtol=1e-12, atol_position_m=1e-5, atol_velocity_mps=1e-9, atol_mass_kg=1e-9,
+                                  max_step_s=10.0)
+    fine_p = Propagator("2024-03-21T12:00:00Z", (0.0, 6000.0), fm, sc, fine_int)
+    fine = fine_p.propagate(r0, v0, 2000.0, t_out)
+    assert np.linalg.norm(fast.r_eme2000_m[-1] - fine.r_eme2000_m[-1]) < 1e-3
+    assert fast.accepted_steps < fine.accepted_steps / 5  # the contacts cost a few steps, not a fine grid
+    # the eclipse is inside the window: SRP vanishes in the umbra and has its full size outside
+    srp = np.array([np.linalg.norm(fine_p.acceleration(t, r, vv, 2000.0)
+                                   + GM_EARTH_EGM96 * r / np.linalg.norm(r) ** 3)
+                    for t, r, vv in zip(t_out, fine.r_eme2000_m, fine.v_eme2000_mps)])
+    full = 4.56e-6 * sc.cr * sc.area_m2 / sc.mass_kg
+    assert srp[0] == pytest.approx(full, rel=0.03) and srp[-1] == pytest.approx(full, rel=0.03)
+    assert np.sum(srp < 1e-6 * full) >= 30  # ≥ 30 min of umbra at one-minute samples (rounding of the sum only)
+
+
+def test_j2_acceleration_of_the_equations_of_motion():
+    """The zonal degree-2 term inside the equations of motion (ITRF → EME2000 rotation of the geopotential
+    acceleration) against the closed form a = −(3/2)J₂μR²/r⁴ [(1 − 5s²) r̂ + 2s ẑ], s = r̂·ẑ, with the pole ẑ
+    from the erfa path (a point at latitude 90° of StationPoint), J₂ = −√5 C̄₂₀ (EGM96)."""
+    from geosk_env.dynamics.constants import R_EARTH_EGM96
+    from geosk_env.dynamics.propagator import ForceModel
+    from geosk_env.dynamics.station import StationPoint
+
+    fm = ForceModel(degree=2, order=0, bodies=(), srp=False)
+    p = Propagator(EPOCH, (0.0, 86400.0), fm, SC, TIGHT)
+    j2 = math.sqrt(5.0) * 0.484165371736e-3
+    for t, r in ((0.0, np.array([7.0e6, 1.0e6, 3.0e6])), (40000.0, np.array([-2.0e7, 3.0e7, -1.5e7]))):
+        zh = StationPoint(0.0, 90.0, 4.2e7).state_eme2000(p.epoch, t)[0]
+        zh = zh / np.linalg.norm(zh)
+        rn = np.linalg.norm(r)
+        rh, s = r / rn, (r / rn) @ zh
+        want = -GM_EARTH_EGM96 * r / rn ** 3 - 1.5 * j2 * GM_EARTH_EGM96 * R_EARTH_EGM96 ** 2 / rn ** 4 * (
+            (1.0 - 5.0 * s * s) * rh + 2.0 * s * zh)
+        got = p.acceleration(t, r, np.zeros(3), 1000.0)
+        j2_size = 1.5 * j2 * GM_EARTH_EGM96 * R_EARTH_EGM96 ** 2 / rn ** 4
+        assert np.linalg.norm(got - want) < 1e-6 * j2_size, (t, got - want)

@@ -131,3 +131,20 @@ def test_helpers_wrap_states_and_rotations():
     got = np.zeros(3)
     rsw_to_eme2000_nb(r[1], v[1], vec, got)
     assert np.allclose(got, _basis(r[1], v[1]).T @ vec, atol=1e-14)
+
+
+def test_observation_bounds_match_the_layout():
+    """The Box bounds have one entry per observation (OBS_DIM): deviations ±OBS_DEV_BOUND, unit vectors ±1,
+    propellant used [0, 100] %, elapsed fraction [0, 1], previous action ±1; an observation lies inside."""
+    from geosk_env.observe import OBS_DEV_BOUND, OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES
+
+    assert OBS_LOW.shape == OBS_HIGH.shape == (OBS_DIM,) == (len(OBS_NAMES),)
+    assert np.all(OBS_LOW[:8] == -OBS_DEV_BOUND) and np.all(OBS_HIGH[:8] == OBS_DEV_BOUND)
+    assert np.all(OBS_LOW[8:14] == -1.0) and np.all(OBS_HIGH[8:14] == 1.0)
+    assert (OBS_LOW[14], OBS_HIGH[14], OBS_LOW[15], OBS_HIGH[15]) == (0.0, 100.0, 0.0, 1.0)
+    assert np.all(OBS_LOW[16:] == -1.0) and np.all(OBS_HIGH[16:] == 1.0)
+    cfg, eng = _engine()
+    _set(eng, np.array([1.0e10, -1.0e10, 0.0]), np.zeros(3), eng.state[0, S_M0], np.zeros(3), 0.5, np.zeros(6))
+    obs, _ = eng.observe(np.array([0]))  # a fix far beyond the bound saturates at it
+    assert np.all(obs[0] >= OBS_LOW) and np.all(obs[0] <= OBS_HIGH)
+    assert obs[0, 0] == OBS_DEV_BOUND and obs[0, 1] == -OBS_DEV_BOUND

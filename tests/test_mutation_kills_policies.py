@@ -215,7 +215,7 @@ def test_no_thrust_on_the_natural_reference_orbit(lqr):
 # ----------------------------------------------------------------------------------------------------------------
 # TPM: configuration
 # ----------------------------------------------------------------------------------------------------------------
-from agents.policies.tpm import C_NEXT, C_REM, DAY_S, TargetPointPolicy, TPMConfig, tpm_delta_v_drift  # noqa: E402
+from agents.policies.tpm import C_INIT, C_NEXT, C_REM, DAY_S, TargetPointPolicy, TPMConfig, tpm_delta_v_drift  # noqa: E402
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel  # noqa: E402
 
 TPM_ENV = dict(action_mode="pulse", action_frame="EME2000", terminate_on_exit=False, episode_days=1.0)
@@ -369,6 +369,7 @@ def test_burn_reduces_the_propagated_cost_and_lasts_eq6():
     assert all(o == pytest.approx(pol.dt_s, rel=1e-6) for o in on[:-1]) and 0.0 < on[-1] <= pol.dt_s
     # the next planning: Δt_int1 after the start, or the arc end if later
     assert state[C_NEXT] == pytest.approx(max(0.15 * DAY_S, dur))
+    assert state[C_INIT] == 1.0 and state[0] == len(on)  # the "initialized" flag; the step counter
 
 
 @pytest.mark.parametrize("explicit_steps", [False, True])
