@@ -192,3 +192,21 @@ def test_j2_acceleration_of_the_equations_of_motion():
         got = p.acceleration(t, r, np.zeros(3), 1000.0)
         j2_size = 1.5 * j2 * GM_EARTH_EGM96 * R_EARTH_EGM96 ** 2 / rn ** 4
         assert np.linalg.norm(got - want) < 1e-6 * j2_size, (t, got - want)
+
+
+def test_held_planets_are_the_planets_at_the_hold_time():
+    """``hold_planets``: the planets' positions are evaluated once per step (at its middle) instead of at every
+    stage. At the hold instant itself (what ``Propagator.acceleration`` evaluates) the held and the per-stage model
+    give the same acceleration; the planets' tidal terms are there (the model without them differs)."""
+    from geosk_env.dynamics.propagator import ForceModel
+
+    bodies = ("venus", "mars", "jupiter", "saturn")
+    r, v = np.array([4.2e7, 3.0e6, 1.0e6]), np.array([-200.0, 3070.0, 10.0])
+    acc = {}
+    for key, fm in (("held", ForceModel(degree=0, order=0, bodies=bodies, srp=False, hold_planets=True)),
+                    ("stages", ForceModel(degree=0, order=0, bodies=bodies, srp=False, hold_planets=False)),
+                    ("none", ForceModel(degree=0, order=0, bodies=(), srp=False))):
+        acc[key] = Propagator(EPOCH, (0.0, 86400.0), fm, SC, TIGHT).acceleration(3600.0, r, v, 1000.0)
+    planets = acc["stages"] - acc["none"]
+    assert np.linalg.norm(planets) > 1e-14  # Venus and Jupiter: ~1e-13 m/s² at GEO
+    assert np.linalg.norm(acc["held"] - acc["stages"]) <= 1e-9 * np.linalg.norm(planets)

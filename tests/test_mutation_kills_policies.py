@@ -14,7 +14,7 @@ import scipy.optimize as sopt
 
 from agents.policies.lqr import LQRConfig, LQRPolicy, finite_horizon_gains
 from agents.policies.relmotion import OMEGA_STATION
-from geosk_env.dynamics.constants import GM_EARTH_EGM96, R_EARTH_EGM96
+from geosk_env.dynamics.constants import GM_EARTH_EGM96
 from geosk_env.observe import OBS_DIM, OBS_FIX_DR, OBS_FIX_DV
 
 REPO = Path(__file__).resolve().parents[1]
@@ -215,7 +215,8 @@ def test_no_thrust_on_the_natural_reference_orbit(lqr):
 # ----------------------------------------------------------------------------------------------------------------
 # TPM: configuration
 # ----------------------------------------------------------------------------------------------------------------
-from agents.policies.tpm import C_INIT, C_NEXT, C_REM, DAY_S, TargetPointPolicy, TPMConfig, tpm_delta_v_drift  # noqa: E402
+from agents.policies.tpm import (C_INIT, C_NEXT, C_REM, DAY_S, TargetPointPolicy, TPMConfig,  # noqa: E402
+                                 tpm_delta_v_drift)
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel  # noqa: E402
 
 TPM_ENV = dict(action_mode="pulse", action_frame="EME2000", terminate_on_exit=False, episode_days=1.0)
@@ -387,8 +388,6 @@ def test_the_planning_span_covers_every_step_of_the_episode(explicit_steps):
 # ----------------------------------------------------------------------------------------------------------------
 # navigation filter (agents/policies/nav.py)
 # ----------------------------------------------------------------------------------------------------------------
-import scipy.linalg as sla  # noqa: E402
-
 from agents.policies.base import Policy  # noqa: E402
 from agents.policies.nav import (NavConfig, NavFilter, NavFilteredPolicy, _lon_lat_rad,  # noqa: E402
                                  arc_input_coefficients, arc_input_matrix, arc_input_matrix_expm,
