@@ -210,3 +210,33 @@ def test_held_planets_are_the_planets_at_the_hold_time():
     planets = acc["stages"] - acc["none"]
     assert np.linalg.norm(planets) > 1e-14  # Venus and Jupiter: ~1e-13 m/s² at GEO
     assert np.linalg.norm(acc["held"] - acc["stages"]) <= 1e-9 * np.linalg.norm(planets)
+
+
+@pytest.mark.parametrize("lead_s", [300.0, 1100.0])
+def test_shadow_contact_prediction_against_the_kepler_path(lead_s):
+    """The integrator's contact predictor (Taylor path over the step, bisection on the conical shadow functions):
+    for a circular GEO orbit entering the shadow of a fixed Sun, the predicted penumbra entry within a 1500-s step
+    equals the root of the same shadow function along the exact Kepler circle (brentq) to 0.3 s (the docstring's
+    τ⁴ bound), in the first and in the second half of the step."""
+    from scipy.optimize import brentq
+
+    from geosk_env.dynamics.forces import shadow_boundaries_nb
+
+    a, r_occ, r_sunr = 42164.0e3, 6378137.0, 6.957e8
+    sun = np.array([1.496e11, 0.0, 0.0])
+    n = math.sqrt(GM_EARTH_EGM96 / a ** 3)
+    # the penumbra entry angle on the circle (anti-Sun point at 180°), then start lead_s before it
+    g = lambda ang: shadow_boundaries_nb(a * np.array([math.cos(ang), math.sin(ang), 0.0]), sun, r_occ,  # noqa
+                                         r_sunr)[0]
+    ang_c = brentq(g, math.radians(150.0), math.radians(180.0), xtol=1e-13)
+    ang0 = ang_c - n * lead_s
+    y = np.array([a * math.cos(ang0), a * math.sin(ang0), 0.0, -a * n * math.sin(ang0), a * n * math.cos(ang0), 0.0,
+                  1000.0])
+    f = np.zeros(7)
+    f[0:3] = y[3:6]
+    f[3:6] = -GM_EARTH_EGM96 * y[0:3] / a ** 3
+    tau, in_pen = K.shadow_contact_nb(y, f, sun, sun, 1500.0, GM_EARTH_EGM96, r_occ, r_sunr, np.zeros((2, 3)))
+    assert not in_pen and tau == pytest.approx(lead_s, abs=0.3), (tau, lead_s)
+    # a step that ends before the contact predicts none
+    tau, _ = K.shadow_contact_nb(y, f, sun, sun, 0.5 * lead_s, GM_EARTH_EGM96, r_occ, r_sunr, np.zeros((2, 3)))
+    assert tau < 0.0
