@@ -154,14 +154,16 @@ def _assert_row_info(info, i, inf, where, exclusive=True):
 
 
 @pytest.mark.parametrize("num_envs, parallel", [(3, False), (9, True)])
-def test_batched_equals_single_envs_through_autoresets(num_envs, parallel):
+def test_batched_equals_single_envs_through_autoresets(num_envs, parallel, monkeypatch):
     """Sub-env i of the batch reset with seed s is GeoSKEnv reset with seed s + i, step for step, through
     terminations and truncations (NextStep autoreset: the step after ``done`` returns the reset observation,
     reward 0, not done, and the reset info)."""
     # a 1e-3° (740 m) window: some satellites leave it (terminated), others reach the 5-step limit (truncated)
     kw = dict(episode_days=FIVE_STEPS_DAYS, window={"lon_halfwidth_deg": 1e-3, "lat_halfwidth_deg": 1e-3})
+    if parallel:  # the threaded split is what this case tests, whatever GEOSK_NUM_THREADS the shell has
+        monkeypatch.setenv("GEOSK_NUM_THREADS", "2")
     venv = GeoSKVectorEnv(num_envs=num_envs, parallel=parallel, max_episode_steps=5, **kw)
-    if parallel and (os.cpu_count() or 1) > 1:
+    if parallel:
         assert venv.engine.n_threads > 1
     singles = [GeoSKEnv(**kw) for _ in range(num_envs)]
     seed = 40
