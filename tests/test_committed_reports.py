@@ -37,14 +37,10 @@ def _roundtrip(x):
     return json.loads(json.dumps(x, default=str))
 
 
-def _released_sha256() -> dict[str, str]:
-    from agents.rl.policy import _find_model
+def _released_sha256() -> dict[str, dict[str, str]]:
+    from agents.benchmark.runner import agent_files_sha256, display_source
 
-    out = {}
-    for name in released_agents():
-        model, _ = _find_model(resolve_rl_path(name), "auto")
-        out[f"agents/released/{name}"] = hashlib.sha256(model.read_bytes()).hexdigest()
-    return out
+    return {display_source(str(p)): agent_files_sha256(p) for p in map(resolve_rl_path, released_agents())}
 
 
 def check_evaluation_folder(folder: Path, scenario: GeoSKConfig, days: float, policies: list[str]) -> dict:

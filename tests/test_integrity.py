@@ -73,7 +73,7 @@ def test_every_run_records_and_flies_the_requested_scenario(tmp_path: Path):
         assert flown == {**requested, **row["policy_env"]}, row["policy"]
         assert row["policy_env"] == imposed[row["policy"]]
     ppo = next(x for x in doc["runs"] if x["policy"] == "ppo")
-    assert ppo["policy_source"] == str(RELEASED / "ppo")
+    assert ppo["policy_source"] == "agents/released/ppo"  # package-relative: no machine path in a report
     trace = EpisodeTrace.load(out / "traces" / "ppo_seed0.npz")
     eut = SPACECRAFT_PRESETS["eutelsat-115wb"]
     assert trace.mass_kg[0] == eut.mass_kg != SPACECRAFT_PRESETS["next-ets"].mass_kg
@@ -348,7 +348,7 @@ def test_policy_ppo_with_out_ppo(tmp_path: Path):
                  cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "ppo" / "metrics.json").read_text())
-    assert doc["runs"][0]["policy_source"] == str(RELEASED / "ppo")
+    assert doc["runs"][0]["policy_source"] == "agents/released/ppo"
     # a path-like name is the folder on disk (here: an evaluation folder, not a run folder: refused, named)
     r = evaluate("--policy", "./ppo", "--out", "o2", "--days", "0.05", "--seeds", "0", "--quiet", cwd=tmp_path)
     assert r.returncode == 2 and "not a train.py run folder" in r.stderr

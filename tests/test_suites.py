@@ -288,7 +288,6 @@ def test_suite_default_policy_set():
     from agents.benchmark.cli import SUITE_SKIPPED, default_policies, default_suite_policies, parse_args
 
     assert set(SUITE_SKIPPED) <= set(default_policies())
-    assert default_suite_policies() == [p for p in default_policies() if p not in SUITE_SKIPPED]
     assert {"mpc", "oracle", "tpm-case1", "tpm-case2b+nav", "lqr"} <= set(default_suite_policies())
     a = parse_args(["--suite", "test"])
     assert a.policies == default_suite_policies() and not a.policy_given
@@ -321,3 +320,47 @@ def test_suite_scenario_folder_is_what_its_recorded_command_writes(tmp_path):
         strip = ("wall_s",)
         assert ([{k: v for k, v in r.items() if k not in strip} for r in alone["runs"]]
                 == [{k: v for k, v in r.items() if k not in strip} for r in doc["runs"]])
+
+
+def test_suite_failure_keeps_finished_scenarios_and_no_staging(tmp_path, monkeypatch):
+    """An episode failing on the second scenario: exit 2, the first scenario's folder written and listed in
+    suite.json's done, nothing of the second, no staging folder left behind; the leaderboard reads only what
+    this run wrote (an older folder beside it is ignored)."""
+    import agents.benchmark.runner as runner
+
+    out = tmp_path / "run"
+    stale = out / "test-75e-2029"
+    stale.mkdir(parents=True)
+    (stale / "metrics.json").write_text('{"stale": true}')
+    real = runner._job
+
+    def job(name, seed, base_dict, trace_dir, verbose):
+        if base_dict["station_lon_deg"] == 75.0:
+            raise ValueError("boom on the second scenario")
+        return real(name, seed, base_dict, trace_dir, verbose)
+
+    monkeypatch.setattr(runner, "_job", job)
+    rc = evaluate_main(["--scenario", "test-143e-2034,test-75e-2029", "--days", "0.125", "--seeds", "0",
+                        "--policy", "lqr", "--workers", "1", "--quiet", "--out", str(out)])
+    assert rc == 2
+    rec = json.loads((out / "suite.json").read_text())
+    assert rec["done"] == ["test-143e-2034"]
+    assert (out / "test-143e-2034" / "metrics.json").is_file()
+    assert json.loads((stale / "metrics.json").read_text()) == {"stale": True}  # untouched
+    assert not list(out.rglob(".staging-*"))
+    board = lb.build_leaderboard(out)
+    assert board["partial"] == ["test-75e-2029"]
+    assert [e["policy"] for e in board["scenario_boards"]["test-75e-2029"]] == ["lqr"]
+    assert board["scenario_boards"]["test-75e-2029"][0]["n_runs"] == 0
+
+
+def test_leaderboard_lists_the_policies_left_out_of_the_default(tmp_path):
+    out = tmp_path / "run"
+    rc = evaluate_main(["--scenario", "test-143e-2034", "--days", "0.125", "--seeds", "0", "--policy", "lqr",
+                        "--workers", "1", "--quiet", "--no-traces", "--out", str(out)])
+    assert rc == 0
+    rec = json.loads((out / "suite.json").read_text())
+    rec["left_out_of_default"] = {"tpm-case3": "leaves the window"}
+    (out / "suite.json").write_text(json.dumps(rec))
+    lb.write_leaderboard(out, plot=False)
+    assert "`tpm-case3`: leaves the window." in (out / "leaderboard.md").read_text()

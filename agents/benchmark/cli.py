@@ -81,12 +81,13 @@ def default_policies() -> list[str]:
 
 
 # Left out of a suite run's default set (``--policy`` still runs them): on the train scenario, the default one-year
-# evaluation (docs/reports/year), the first three leave the window all year round and the fourth is dominated.
+# evaluation (docs/reports/year), the first three leave the window and the fourth costs far more than another.
 SUITE_SKIPPED = {
-    "tpm-case2": "leaves the window on the train scenario (138 violations, 0.163 deg; the 'b' variant holds it)",
-    "tpm-case3": "leaves the window on the train scenario (463 violations, 0.288 deg; the 'b' variant holds it)",
-    "tpm-case2+nav": "leaves the window on the train scenario (106 violations; tpm-case2b+nav holds it)",
-    "tpm-case1b": "dominated on the train scenario by tpm-case1+nav (116.2 vs 72.1 m/s/yr, both within 0.021 deg)",
+    "tpm-case2": "leaves the window on the train scenario (up to 138 violations, 0.163 deg; the 'b' variant holds it)",
+    "tpm-case3": "leaves the window on the train scenario (up to 463 violations, 0.288 deg; the 'b' variant holds it)",
+    "tpm-case2+nav": "leaves the window on the train scenario (up to 106 violations; tpm-case2b+nav holds it)",
+    "tpm-case1b": "costlier on the train scenario than tpm-case1+nav at similar errors (116.2 vs 72.1 m/s/yr, "
+                  "0.015 vs 0.021 deg); tpm-case1, the method as published, stays",
 }
 
 
@@ -99,10 +100,11 @@ def default_suite_policies() -> list[str]:
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    p.add_argument("--policy", default=",".join(default_policies()),
+    p.add_argument("--policy", default=None,
                    help="comma-separated policy names, e.g. tpm-case2b,tpm-case2b+nav,lqr-raw (NAME+nav: a baseline "
-                        "behind the navigation filter; default: the baselines and the released agents; with "
-                        "--suite/--scenario without tpm-case2, tpm-case3, tpm-case2+nav, tpm-case1b). A name "
+                        "behind the navigation filter; default: the baselines and the released agents, "
+                        f"{','.join(default_policies())}; with --suite/--scenario without "
+                        f"{', '.join(SUITE_SKIPPED)}). A name "
                         "with a '/', ending in .zip or starting with '.' is a run folder or model file; any other "
                         "name is a baseline, else a released agent (a folder of that name here is not used: "
                         "write ./NAME)")
@@ -134,14 +136,14 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--scenario", default=None, metavar="NAME1,NAME2,...",
                    help="as --suite, for named scenarios (configs/scenarios/<name>.yaml)")
     a = p.parse_args(argv)
+    a.policy_given = a.policy is not None
     if a.smoke:
         a.days = 2.0
         a.seeds = [0]
-        if a.policy == p.get_default("policy"):  # three baselines and the released agents
+        if not a.policy_given:  # three baselines and the released agents
             a.policy = ",".join(["tpm-case2", "lqr", "tpm-case2+nav"] + released_agents())
-    a.policy_given = a.policy != p.get_default("policy")
-    if (a.suite or a.scenario) and not a.policy_given and not a.smoke:
-        a.policy = ",".join(default_suite_policies())
+    if a.policy is None:
+        a.policy = ",".join(default_suite_policies() if (a.suite or a.scenario) else default_policies())
     a.policies = [s.strip() for s in a.policy.split(",") if s.strip()]
     if not a.policies:
         p.error("--policy is empty")

@@ -165,11 +165,13 @@ def build_leaderboard(folder: Path) -> dict[str, Any]:
     rec = json.loads((folder / "suite.json").read_text())
     per: dict[str, list[dict[str, Any]]] = {}
     scen_info = []
+    # the scenarios this run wrote (a folder left by an older run beside them does not count)
+    done = set(rec["done"]) if "done" in rec else {s["name"] for s in rec["scenarios"]}
     for s in rec["scenarios"]:
         name = s["name"]
         path = folder / name / "metrics.json"
         not_run = rec.get("not_run", {}).get(name, {})
-        if path.exists():
+        if name in done and path.exists():
             doc = json.loads(path.read_text())
         else:  # an interrupted suite run: this scenario has no results
             doc = {"runs": [], "ideal_dv": None, "scenario": {}}
@@ -181,11 +183,11 @@ def build_leaderboard(folder: Path) -> dict[str, Any]:
                           "physical_limit_mps_per_year": physical_limit_mps_per_year(ideal),
                           "ideal_dv": ideal})
     policies = list(dict.fromkeys(list(rec["policies"]) + [e["policy"] for es in per.values() for e in es]))
-    finished = {s["name"]: per[s["name"]] for s in scen_info if (folder / s["name"] / "metrics.json").exists()}
+    finished = {s["name"]: per[s["name"]] for s in scen_info if s["name"] in done}
     has_limit = all(s["physical_limit_mps_per_year"] is not None and s["ideal_mps_per_year"] for s in scen_info)
     ratio = (sum(s["physical_limit_mps_per_year"] / s["ideal_mps_per_year"] for s in scen_info) / len(scen_info)
              if has_limit and scen_info else None)
-    missing = [s["name"] for s in scen_info if not (folder / s["name"] / "metrics.json").exists()]
+    missing = [s["name"] for s in scen_info if s["name"] not in done]
     return {"suite": rec["suite"], "description": rec.get("description", ""), "seeds": rec["seeds"],
             "partial": missing,
             "command": rec.get("command", ""), "policies": policies, "scenarios": scen_info,

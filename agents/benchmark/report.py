@@ -528,9 +528,14 @@ def write_report(folder: str | Path, title: str = "GeoSK-v0 evaluation", plots: 
     return {"csv": folder / "metrics.csv", "md": folder / "report.md", "html": folder / "report.html"}
 
 
-def write_suite_report(folder: str | Path) -> dict[str, Path]:
-    """The page of a suite run (module docstring) from its leaderboard; rewrites each scenario's report with the
-    suite's policy styles. Needs ``suite.json`` and the scenario folders."""
+def suite_scenario_title(suite: str, scenario: str) -> str:
+    return f"{suite} / {scenario}"
+
+
+def write_suite_report(folder: str | Path, scenarios: bool = True) -> dict[str, Path]:
+    """The page of a suite run (module docstring) from its leaderboard; with ``scenarios``, rewrites each scenario's
+    report with the suite's policy styles (a suite run wrote them so already). Needs ``suite.json`` and the scenario
+    folders."""
     from .leaderboard import build_leaderboard, md_table, table_rows
 
     folder = Path(folder)
@@ -538,10 +543,10 @@ def write_suite_report(folder: str | Path) -> dict[str, Path]:
     rec = json.loads((folder / "suite.json").read_text())
     order = list(rec["policies"])
     styles = policy_styles(order)
-    for s in board["scenarios"]:
+    for s in board["scenarios"] if scenarios else ():
         sub = folder / s["name"]
         if (sub / "metrics.json").exists():
-            write_report(sub, title=f"{board['suite']} / {s['name']}", plots=(sub / "traces").is_dir(),
+            write_report(sub, title=suite_scenario_title(board["suite"], s["name"]), plots=(sub / "traces").is_dir(),
                          policy_order=order)
     limit_ratio = board["limit_ratio"]
     points = [{"policy": e["policy"], "x": e["max_window_err_deg"], "y": e["dv_over_ideal"],

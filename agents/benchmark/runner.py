@@ -6,8 +6,8 @@ Names: :mod:`agents.benchmark.registry`; the episode: :mod:`agents.benchmark.epi
 :func:`agents.benchmark.metrics.episode_metrics`, plus what was flown: ``env_config`` (the full env config of the
 run: the scenario with the policy's ``policy_env`` on top), ``policy_env`` (the action settings the policy imposes,
 :data:`agents.benchmark.registry.POLICY_ENV_KEYS`), ``policy_source`` (``baseline`` or the agent's path; a
-released agent's relative to the package: ``agents/released/ppo``) and, for an agent, ``policy_sha256`` (its model
-file).
+released agent's relative to the package: ``agents/released/ppo``) and, for an agent, ``policy_sha256`` (of its
+model, normalizer and config files).
 
 Every name is resolved, and every (policy, seed) pair checked unique, before anything runs. Ctrl-C
 (KeyboardInterrupt) in the parent stops at once: the worker processes ignore SIGINT and are terminated, the queued
@@ -68,7 +68,7 @@ def _job(name: str, seed: int, base_dict: dict[str, Any], trace_dir: str | None,
     row["policy_env"] = dict(r.policy_env)
     row["policy_source"] = display_source(r.source)
     if r.source != "baseline":  # which weights flew: a committed report can be checked against the released files
-        row["policy_sha256"] = model_sha256(r.source)
+        row["policy_sha256"] = agent_files_sha256(r.source)
     if trace_dir is not None:
         trace.save(Path(trace_dir) / trace_file_name(name, seed))
     return row
@@ -86,14 +86,16 @@ def display_source(source: str) -> str:
         return source
 
 
-def model_sha256(source: str | Path) -> str:
-    """SHA-256 of the model file a trained agent's ``source`` (run folder or ``.zip``) loads (``which="auto"``)."""
+def agent_files_sha256(source: str | Path) -> dict[str, str]:
+    """SHA-256 of every file a trained agent's ``source`` (run folder or ``.zip``) loads (``which="auto"``): the
+    model, its observation normalizer and the run's ``config.yaml`` (which rebuilds the pipeline): what flew."""
     import hashlib
 
-    from ..rl.policy import _find_model
+    from ..rl.policy import _find_model, normalizer_path
 
-    model_path, _ = _find_model(Path(source), "auto")
-    return hashlib.sha256(model_path.read_bytes()).hexdigest()
+    model_path, run_dir = _find_model(Path(source), "auto")
+    files = [model_path, normalizer_path(model_path, run_dir), run_dir / "config.yaml"]
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in files if f is not None and f.is_file()}
 
 
 def progress_line(label: str, row: dict[str, Any]) -> str:
@@ -178,10 +180,12 @@ def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, wor
 
 def write_evaluation(folder: Path, scenario: GeoSKConfig, days: float, seeds: Sequence[int], policies: Sequence[str],
                      rows: list[dict[str, Any]], command: str, wall_s: float, *, ideal_dv: dict | None = None,
-                     report: bool = True, plots: bool = True) -> dict[str, Any]:
+                     report: bool = True, plots: bool = True, title: str | None = None,
+                     policy_order: Sequence[str] | None = None) -> dict[str, Any]:
     """Write one evaluation folder's ``metrics.json`` (the scenario flown, the yardstick, the runs, the summary) and,
     with ``report``, its report; returns the document. ``ideal_dv``: the scenario's yardstick if already computed
-    (:func:`geosk_env.dynamics.ideal_dv.scenario_yardstick` of ``scenario`` and ``days``)."""
+    (:func:`geosk_env.dynamics.ideal_dv.scenario_yardstick` of ``scenario`` and ``days``); ``title``,
+    ``policy_order``: the report's (a suite run's: its page title and the suite's policy styles)."""
     import json
 
     from geosk_env.dynamics.ideal_dv import scenario_yardstick
@@ -200,5 +204,7 @@ def write_evaluation(folder: Path, scenario: GeoSKConfig, days: float, seeds: Se
     if report:
         from .report import write_report
 
-        write_report(Path(folder), plots=plots)
+        kw = {} if title is None else {"title": title}
+        write_report(Path(folder), plots=plots, policy_order=None if policy_order is None else list(policy_order),
+                     **kw)
     return doc

@@ -276,15 +276,17 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
     (quick checks; default: each scenario's own ``episode_days``). ``left_out``: default policies not run, with
     the reason (recorded in ``suite.json``).
     """
+    import shlex
     from contextlib import ExitStack
 
     from geosk_env.dynamics.ideal_dv import scenario_yardstick
 
     from .runner import _job, check_unique, progress_line, run_tasks, write_evaluation
+    from .report import suite_scenario_title
     from .staging import StagedOutput
 
     check_policy_names(policies)  # an unknown name fails here, not as "not run" on every scenario
-    check_unique(list(policies), list(seeds))
+    check_unique(list(policies), list(seeds))  # (check_policy_names checks the names only)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} is a file, not a folder")
@@ -315,6 +317,8 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
             print(f"== {suite.name}: {scn.name} ({scn.summary(length(scn))}): {len(fit)} policies x {len(seeds)} seeds"
                   + (f"; not run: {', '.join(skip)}" if skip else ""), file=sys.stderr, flush=True)
     out.mkdir(parents=True, exist_ok=True)
+    record["done"] = [scn.name for scn, cfg, fit in plan if not fit]  # nothing to run there
+    _write_record(out, record)  # from the start: an interrupted run always has its record
     t_all = time.perf_counter()
     try:
         with ExitStack() as stack:
@@ -335,7 +339,9 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
                           for n in order for sd in seeds]
             pending = {scn.name: len(fit) * len(seeds) + 1 for scn, cfg, fit in plan if fit}
             results: dict[str, dict] = {name: {} for name in pending}
-            n_done = [0]
+            n_episodes = sum(len(fit) for scn, cfg, fit in plan) * len(seeds)
+            n_done = 0
+            order = list(policies)  # the suite page's policy styles, used by every scenario report
 
             def finish(scn: Scenario, cfg: GeoSKConfig, fit: list[str]) -> None:
                 res = results[scn.name]
@@ -343,14 +349,15 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
                 argv = ["--config", _config_arg(scn.path), "--days", repr(length(scn)), "--policy", ",".join(fit),
                         "--seeds", ",".join(map(str, seeds)), "--out", str(out / scn.name)]
                 argv += (["--no-traces"] if not traces else []) + (["--no-report"] if not report else [])
-                import shlex
-
                 cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in argv)
                 stage = stages[scn.name]
+                # its wall_s: from the suite's start until it was written (its episodes shared one pool)
                 write_evaluation(stage.path, cfg, length(scn), seeds, fit, rows, cmd, time.perf_counter() - t_all,
-                                 ideal_dv=res["ideal"], report=report, plots=traces)
+                                 ideal_dv=res["ideal"], report=report, plots=traces, policy_order=order,
+                                 title=suite_scenario_title(suite.name, scn.name))
                 stage.commit()
-                record["done"].append(scn.name)
+                done = set(record["done"]) | {scn.name}
+                record["done"] = [n for n in suite.names if n in done]  # in the suite's order
                 record["finished_s"][scn.name] = time.perf_counter() - t_all
                 _write_record(out, record)  # after every scenario: an interrupted run keeps its record
                 if not quiet:
@@ -360,22 +367,20 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
             by_name = {scn.name: (scn, cfg, fit) for scn, cfg, fit in plan}
 
             def on_result(key: tuple[str, str, int], value: Any) -> None:
+                nonlocal n_done
                 name, what, sd = key
                 if what == "ideal":
                     results[name]["ideal"] = value
                 else:
                     results[name][(what, sd)] = value
-                    n_done[0] += 1
+                    n_done += 1
                     if not quiet:
-                        print(progress_line(f"[{n_done[0]}/{len(tasks) - len(pending)}] {name}: {what} seed {sd}",
+                        print(progress_line(f"[{n_done}/{n_episodes}] {name}: {what} seed {sd}",
                                             value), file=sys.stderr, flush=True)
                 pending[name] -= 1
                 if pending[name] == 0:
                     finish(*by_name[name])
 
-            for scn, cfg, fit in plan:
-                if not fit:
-                    record["done"].append(scn.name)
             run_tasks(tasks, workers, on_result)
     except KeyboardInterrupt:
         print(f"evaluate.py: interrupted: the worker processes were stopped; the scenarios written so far are in "
@@ -393,7 +398,7 @@ def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: 
     if report:
         from .report import write_suite_report
 
-        write_suite_report(out)
+        write_suite_report(out, scenarios=False)  # the scenario reports were written with the suite's styles
     if not quiet:
         print(f"wrote {out / 'leaderboard.md'} ({record['wall_s']:.0f} s)", file=sys.stderr)
     return 0
@@ -419,6 +424,9 @@ def suite_main(a: Any, argv: Sequence[str] | None = None) -> int:
     try:
         if a.suite and a.scenario:
             raise ValueError("give --suite or --scenario, not both")
+        if a.backend != "process":
+            raise ValueError("--backend ray does not go with --suite/--scenario yet: a suite runs in local worker "
+                             "processes (--workers)")
         if a.config or a.epoch:
             raise ValueError("--config and --epoch do not go with --suite/--scenario: each scenario file fixes them "
                              f"(configs/{SCENARIO_DIR}/<name>.yaml)")
