@@ -118,9 +118,9 @@ class RLPolicy(Policy):
 
     def _network_actions(self, x: np.ndarray) -> np.ndarray:
         """``model.predict(x, deterministic)`` without its per-call overhead: SB3's ``predict`` switches every module
-        to eval mode and re-checks the input on each call (measured: 10-25 % of an agent's evaluation step). The same torch
-        operations in the same order (``policy._predict``, then SB3's clip or unscale of a Box action), so the
-        same actions bit for bit (tests/test_evaluate.py)."""
+        to eval mode and re-checks the input on each call (measured: 10-25 % of an agent's evaluation step). The
+        same torch operations in the same order (``policy._predict``, then SB3's clip or unscale of a Box action),
+        so the same actions bit for bit (tests/test_evaluate.py)."""
         import torch as th
 
         pol = self.model.policy
