@@ -12,6 +12,10 @@ obs:                          # what the network sees; the same pipeline runs at
   filter_accel_sigma_mps2: 5.0e-7
   filter_bias_walk_mps2: 1.0e-7
   filter_natural_accel: true
+act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
+  deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
+  deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
+  accel_unit: null            # null: thrust fraction of the flown spacecraft; next-ets or m/s^2: an acceleration
 algo:                         # any keyword of SB3's SAC (the run's config.yaml lists them all); shown: ours
   name: sac
   policy: MlpPolicy

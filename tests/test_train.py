@@ -25,6 +25,7 @@ import geosk_env  # noqa: F401  (registers GeoSK-v0)
 from agents.rl.cli import main
 from agents.rl.config import (ALGO_DEFAULTS, SET_BY_TRAINING, PPOConfig, RunConfig, SACConfig, TrainSettings,
                               load_run_config, parse_set)
+from agents.rl.act import ActConfig
 from agents.rl.obs import ObsConfig, ObsPipeline
 from agents.rl.policy import RLPolicy, load_rl_policy
 from agents.rl.train import make_vec_env
@@ -107,6 +108,7 @@ def test_default_configs_list_every_key():
         assert set(ALGO_DEFAULTS[raw["algo"]["name"]]) <= set(raw["algo"]), path  # every departure from SB3 shown
         assert set(raw["train"]) == {f.name for f in fields(TrainSettings)}, path
         assert set(raw["obs"]) == {f.name for f in fields(ObsConfig)}, path
+        assert set(raw["act"]) == {f.name for f in fields(ActConfig)}, path
         cfg = load_run_config(REPO / path)
         assert cfg.algo.name == raw["algo"]["name"]
     # the PPO file is the dataclass defaults (python train.py == the documented defaults)

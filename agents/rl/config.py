@@ -6,6 +6,8 @@ A run is one YAML config with four sections, validated once here into dataclasse
 * ``env``   — GeoSK-v0 keyword arguments (validated by building :class:`GeoSKConfig`; ``config:`` may name a scenario
   YAML to start from);
 * ``obs``   — the observation pipeline shared by training and evaluation (:class:`agents.rl.obs.ObsConfig`);
+* ``act``   — the action transform shared by training and evaluation (:class:`agents.rl.act.ActConfig`: a thrust
+  dead zone, actions in a fixed acceleration unit); optional (default: the env's action unchanged);
 * ``algo``  — ``name`` (ppo | sac) and any keyword of SB3's ``PPO`` / ``SAC`` constructor (:data:`PPOConfig`,
   :data:`SACConfig`: dataclasses generated from SB3's signature with this project's defaults, :data:`ALGO_DEFAULTS`),
   including ``policy_kwargs`` (:class:`PolicyKwargs`);
@@ -33,10 +35,11 @@ from geosk_env.resources import packaged_config, resolve_config_path
 
 from ..config import check_bool, check_float, check_int
 
+from .act import ActConfig
 from .obs import ObsConfig, ObsPipeline
 
 DEFAULT_CONFIG = packaged_config("ppo.yaml")
-SECTIONS = ("env", "obs", "algo", "train")
+SECTIONS = ("env", "obs", "act", "algo", "train")
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 
 
@@ -248,16 +251,19 @@ class TrainSettings:
 
 @dataclass(frozen=True)
 class RunConfig:
-    """A whole training run: the four sections, each validated."""
+    """A whole training run: the sections, each validated (``act`` last: older runs have none)."""
 
     env: GeoSKConfig
     obs: ObsConfig
     algo: PPOConfig | SACConfig
     train: TrainSettings
+    act: ActConfig = field(default_factory=ActConfig)
 
     def __post_init__(self):
+        if not isinstance(self.act, ActConfig):
+            raise ValueError(f"RunConfig act must be an ActConfig, got {self.act!r}")
         self.eval_env_config()  # the held-out overrides must be valid GeoSK-v0 keys
-        ObsPipeline(self.env, self.obs)  # the filter must suit the env (e.g. its action frame)
+        ObsPipeline(self.env, self.obs, self.act)  # the filter must suit the env (e.g. its action frame)
 
     def eval_env_config(self) -> GeoSKConfig:
         try:
@@ -269,8 +275,8 @@ class RunConfig:
         """Every key with its value (what ``config.yaml`` of a run holds)."""
         algo = {f.name: getattr(self.algo, f.name) for f in fields(self.algo) if f.name != "policy_kwargs"}
         algo["policy_kwargs"] = self.algo.policy_kwargs.to_dict()
-        return _plain({"env": self.env.to_dict(), "obs": self.obs.to_dict(), "algo": algo,
-                       "train": asdict(self.train)})
+        return _plain({"env": self.env.to_dict(), "obs": self.obs.to_dict(), "act": self.act.to_dict(),
+                       "algo": algo, "train": asdict(self.train)})
 
     @classmethod
     def from_dict(cls, raw: Mapping[str, Any]) -> "RunConfig":
@@ -288,6 +294,10 @@ class RunConfig:
             obs = ObsConfig.from_dict(sec["obs"])
         except (ValueError, TypeError) as exc:
             raise ValueError(f"obs: {exc}") from None
+        try:
+            act = ActConfig.from_dict(sec["act"])
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"act: {exc}") from None
         algo_raw = dict(sec["algo"])
         name = algo_raw.get("name", "ppo")
         if name not in ALGO_CONFIGS:
@@ -295,7 +305,7 @@ class RunConfig:
         algo_raw["name"] = name
         algo = dataclass_from_mapping(ALGO_CONFIGS[name], algo_raw, f"algo ({name})")
         train = dataclass_from_mapping(TrainSettings, sec["train"], "train")
-        return cls(env, obs, algo, train)
+        return cls(env, obs, algo, train, act)
 
 
 def _env_config(data: Mapping[str, Any]) -> GeoSKConfig:

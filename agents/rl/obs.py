@@ -35,6 +35,7 @@ from geosk_env.dynamics.checks import check_number
 from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, VEL_SCALE_MPS
 
 from ..policies.nav import NavConfig, NavFilter
+from .act import ActConfig, ActTransform
 
 FILTERS = ("none", "kalman")
 BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
@@ -83,11 +84,19 @@ class ObsConfig:
 
 
 class ObsPipeline:
-    """Env observation (N, 19) → network input (N, D), with a per-row state (the navigation filter)."""
+    """Env observation (N, 19) → network input (N, D), with a per-row state (the navigation filter).
 
-    def __init__(self, env_config: GeoSKConfig, obs_config: ObsConfig):
+    ``act_config`` (the run's ``act:`` section, :mod:`agents.rl.act`): its transform is :attr:`act` (network action →
+    env action, used by the training VecEnv and by RLPolicy), and the entries in thrust units (``prev_a_*``,
+    ``bias_*``) are put in the agent's action unit, so that the observation and the action share one unit.
+    """
+
+    def __init__(self, env_config: GeoSKConfig, obs_config: ObsConfig, act_config: ActConfig | None = None):
         self.obs_config = obs_config
+        self.act = ActTransform(env_config, act_config)
         self.names = obs_config.output_names
+        self.thrust_idx = np.array([i for i, n in enumerate(self.names) if n.startswith(("prev_a_", "bias_"))],
+                                   dtype=int)
         if obs_config.filter == "kalman" and env_config.action_frame != "RSW":
             # training draws random start epochs (epoch_range_days), so the pipeline has no clock to rotate an
             # inertial thrust direction into the station frame (policies.nav.NavFilter needs the time for EME2000)
@@ -119,6 +128,7 @@ class ObsPipeline:
             out[:, 3:6] = z[:, 3:6] / VEL_SCALE_MPS
         else:
             out = out.copy()
+        out = self.act.obs_to_agent(out, self.thrust_idx)
         out[:, self.mask_idx] = 0.0
         return out.astype(np.float32), state
 
@@ -135,6 +145,10 @@ class GeoSKObsVecEnv(VecEnvWrapper):
         self.pipeline = pipeline
         self.reset_seed = reset_seed
         self._state = pipeline.initial_state(self.num_envs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        # the network's actions through the run's act transform (dead zone, acceleration unit): the env plays these
+        self.venv.step_async(self.pipeline.act.to_env(actions))
 
     def reset(self) -> np.ndarray:
         if self.reset_seed is not None:

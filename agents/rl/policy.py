@@ -33,6 +33,7 @@ from geosk_env.config import GeoSKConfig
 from geosk_env.observe import OBS_DIM
 
 from ..policies.base import Policy
+from .act import ActConfig
 from .obs import ObsConfig, ObsPipeline
 
 ALGO_CLASSES: dict[str, type] = {"ppo": PPO, "sac": SAC}
@@ -52,12 +53,15 @@ class RLPolicy(Policy):
     """
 
     def __init__(self, model: Any, env_config: GeoSKConfig, obs_config: ObsConfig, obs_normalizer: Any = None,
-                 name: str = "rl", algo: str = "", training_env_config: GeoSKConfig | None = None):
+                 name: str = "rl", algo: str = "", training_env_config: GeoSKConfig | None = None,
+                 act_config: ActConfig | None = None):
         super().__init__(env_config)
         self.training_env_config = self.env_config if training_env_config is None else training_env_config
         self.model = model
         self.obs_config = obs_config
-        self.pipeline = ObsPipeline(self.env_config, obs_config)
+        self.act_config = ActConfig() if act_config is None else act_config
+        # built from the scenario flown: its filter, scalings and (act.accel_unit) its spacecraft's F/m0
+        self.pipeline = ObsPipeline(self.env_config, obs_config, self.act_config)
         self.normalizer = obs_normalizer
         if self.normalizer is not None:
             self.normalizer.training = False  # evaluation never updates the statistics
@@ -113,7 +117,7 @@ class RLPolicy(Policy):
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x, state = self.network_input(obs, state)
         actions, _ = self.model.predict(x, deterministic=self._deterministic)
-        return np.asarray(actions, dtype=np.float32).reshape(-1, 3), state
+        return self.pipeline.act.to_env(actions), state  # the act transform of the training
 
 
 def _one_line(space: spaces.Space) -> str:
@@ -163,6 +167,16 @@ def normalizer_path(model_path: Path, run_dir: Path) -> Path | None:
     else:
         candidates = [model_path.parent / "vecnormalize.pkl", run_dir / "vecnormalize.pkl"]
     return next((c for c in candidates if c.is_file()), None)
+
+
+def read_run_act(run_dir: Path) -> ActConfig:
+    """The ``act:`` section of a run's ``config.yaml`` (runs from before it existed: the identity)."""
+    p = run_dir / "config.yaml"
+    data = yaml.safe_load(p.read_text()) or {}
+    try:
+        return ActConfig.from_dict((data.get("act") if isinstance(data, Mapping) else None) or {})
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{p}: act: {exc}") from None
 
 
 def read_run_sections(run_dir: Path) -> tuple[GeoSKConfig, ObsConfig, dict[str, Any]]:
@@ -218,7 +232,8 @@ def load_rl_policy(path: str | Path, which: str = "auto", env: Any = None, devic
             normalizer = pickle.load(fh)  # VecNormalize without its venv: only normalize_obs is used
         if not getattr(normalizer, "norm_obs", True):
             normalizer = None
-    policy = RLPolicy(model, env_cfg, obs_cfg, normalizer, name=label, algo=name, training_env_config=train_cfg)
+    policy = RLPolicy(model, env_cfg, obs_cfg, normalizer, name=label, algo=name, training_env_config=train_cfg,
+                      act_config=read_run_act(run_dir))
     if env is not None:
         policy.check_env(env)
     return policy

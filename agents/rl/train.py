@@ -29,7 +29,7 @@ def make_vec_env(cfg: RunConfig, env_config: GeoSKConfig, num_envs: int, seed: i
                  reset_seed: int | None = None):
     """Batched GeoSK-v0 → observation pipeline → VecMonitor (true episode returns) → VecNormalize (if any)."""
     base = GeoSKSB3VecEnv(num_envs=num_envs, seed=seed, config=env_config)
-    venv = GeoSKObsVecEnv(base, ObsPipeline(env_config, cfg.obs), reset_seed=reset_seed)
+    venv = GeoSKObsVecEnv(base, ObsPipeline(env_config, cfg.obs, cfg.act), reset_seed=reset_seed)
     venv = VecMonitor(venv, filename=None if monitor_file is None else str(monitor_file),
                       info_keywords=("dv_total_mps",))
     t = cfg.train

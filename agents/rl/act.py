@@ -1,0 +1,124 @@
+"""The action transform of the RL agents: network action → GeoSK-v0 action, in training and evaluation.
+
+Configured by the ``act:`` section of a training config (:class:`ActConfig`, saved in the run's ``config.yaml``) and
+applied identically by the training VecEnv (:class:`agents.rl.obs.GeoSKObsVecEnv`) and by
+:class:`agents.rl.policy.RLPolicy` at evaluation (both through :attr:`agents.rl.obs.ObsPipeline.act`). The network
+acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
+
+1. ``deadzone`` d (0 ≤ d < 1, default 0: off), per component: ``|a| ≤ d → 0``, above ``sign(a)·(|a| − d)/(1 − d)``.
+   Continuous in ``a`` and onto [-1, 1], so full thrust stays reachable; what it adds is that COASTING is a region
+   of the action space (a Gaussian policy's mean lands on exactly 0 with a finite probability) instead of the
+   single point a = 0 that a throttle policy never hits (the released PPO throttled at a median 12 %, every step).
+   ``deadzone_rescale: false`` keeps ``a`` unchanged above d instead: the smallest thrust is then d (a minimum
+   impulse bit), which leaves the policy only coasting or thrusting at ≥ d — arcs rather than a trickle.
+2. ``accel_unit`` (default ``null``: the flown spacecraft's own maximum thrust, the env's unit): the network action
+   1 means this ACCELERATION — a spacecraft preset name (its F/m₀, e.g. ``next-ets``: 0.075 N / 4 500 kg =
+   1.67e-5 m/s²) or a number in m/s². The env action is then ``a · accel_unit / (F/m₀)`` of the spacecraft of the
+   scenario flown (its norm clipped to 1 by the env, as every action), so one agent commands the same acceleration
+   on Next-ETS and on Eutelsat 115 West B (F/m₀ 4.5× Next-ETS's): without it, the same network output is 4.5× the
+   acceleration there. The observation entries in thrust units are put in the same unit: ``prev_a_*`` (the env's
+   record of the action played, a thrust fraction) and the navigation filter's ``bias_*`` (in F/m₀ of the flown
+   spacecraft) are divided by ``accel_unit / (F/m₀)``. With the training spacecraft's own F/m₀ (e.g.
+   ``accel_unit: next-ets`` for a Next-ETS training) training is unchanged: only other spacecraft see a difference.
+
+Both also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
+acceleration is ``|a|·F/m``, the quantity scaled.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from geosk_env.config import GeoSKConfig, dataclass_from_mapping
+from geosk_env.dynamics.propagator import SPACECRAFT_PRESETS
+
+
+def accel_of_preset(name: str) -> float:
+    """F/m₀ [m/s²] of a spacecraft preset (ValueError naming it and the valid ones if unknown)."""
+    if name not in SPACECRAFT_PRESETS:
+        raise ValueError(f"act accel_unit: unknown spacecraft preset {name!r}; valid: {sorted(SPACECRAFT_PRESETS)} "
+                         "or a number in m/s^2 (or null: each spacecraft's own F/m0)")
+    sc = SPACECRAFT_PRESETS[name]
+    return float(sc.thrust_n) / float(sc.mass_kg)
+
+
+@dataclass(frozen=True)
+class ActConfig:
+    """The ``act:`` section of a training config: how the network action becomes the env action."""
+
+    deadzone: float = 0.0        # per component: |a| <= deadzone -> 0 (coast), above rescaled onto (0, 1]
+    deadzone_rescale: bool = True  # false: above the dead zone a is kept (the smallest thrust is then deadzone)
+    accel_unit: Any = None       # None: thrust fraction of the flown spacecraft; preset name or m/s^2: acceleration
+
+    def __post_init__(self):
+        d = self.deadzone
+        if isinstance(d, bool) or not isinstance(d, (int, float, str)):
+            raise ValueError(f"act deadzone must be a number in [0, 1), got {d!r}")
+        try:
+            d = float(d)
+        except ValueError:
+            raise ValueError(f"act deadzone must be a number in [0, 1), got {self.deadzone!r}") from None
+        if not (0.0 <= d < 1.0):  # also rejects nan
+            raise ValueError(f"act deadzone must be in [0, 1) (1 would never thrust), got {self.deadzone!r}")
+        object.__setattr__(self, "deadzone", d)
+        if not isinstance(self.deadzone_rescale, bool):
+            raise ValueError(f"act deadzone_rescale must be true or false, got {self.deadzone_rescale!r}")
+        u = self.accel_unit
+        if u is None:
+            return
+        if isinstance(u, str):
+            try:
+                u = float(u)  # YAML may give "1.67e-5" as a string
+            except ValueError:
+                accel_of_preset(u)  # a preset name: check it
+                return
+        if isinstance(u, bool) or not isinstance(u, (int, float)) or not np.isfinite(u) or u <= 0:
+            raise ValueError(f"act accel_unit must be null, a spacecraft preset name or a positive number in m/s^2, "
+                             f"got {self.accel_unit!r}")
+        object.__setattr__(self, "accel_unit", float(u))
+
+    @property
+    def accel_unit_mps2(self) -> float | None:
+        """The acceleration a network action of 1 means [m/s²] (None: the flown spacecraft's F/m₀)."""
+        u = self.accel_unit
+        return accel_of_preset(u) if isinstance(u, str) else u
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "ActConfig":
+        return dataclass_from_mapping(cls, dict(data) if isinstance(data, Mapping) else data, "act")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class ActTransform:
+    """:class:`ActConfig` for one scenario (the spacecraft flown fixes the scale of ``accel_unit``)."""
+
+    def __init__(self, env_config: GeoSKConfig, act_config: ActConfig | None = None):
+        self.config = ActConfig() if act_config is None else act_config
+        sc = env_config.spacecraft_model
+        self.spacecraft_accel_mps2 = float(sc.thrust_n) / float(sc.mass_kg)  # F/m0 of the flown spacecraft
+        unit = self.config.accel_unit_mps2
+        # env action per network action: 1 if the unit is the spacecraft's own F/m0
+        self.scale = 1.0 if unit is None else unit / self.spacecraft_accel_mps2
+        self.identity = self.config.deadzone == 0.0 and self.scale == 1.0
+
+    def to_env(self, actions: np.ndarray) -> np.ndarray:
+        """Network actions (N, 3) (clipped to [-1, 1] as SB3 does) → env actions (N, 3) float32."""
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, 3), -1.0, 1.0)
+        if self.identity:
+            return a.astype(np.float32)
+        d = self.config.deadzone
+        if d > 0.0 and self.config.deadzone_rescale:
+            a = np.sign(a) * np.maximum(np.abs(a) - d, 0.0) / (1.0 - d)
+        elif d > 0.0:
+            a = np.where(np.abs(a) > d, a, 0.0)
+        return (a * self.scale).astype(np.float32)
+
+    def obs_to_agent(self, x: np.ndarray, thrust_idx: np.ndarray) -> np.ndarray:
+        """Network input entries ``thrust_idx`` (in units of the flown spacecraft's F/m₀) → the agent's unit."""
+        if self.scale != 1.0 and len(thrust_idx):
+            x[:, thrust_idx] /= self.scale
+        return x

@@ -1,0 +1,145 @@
+"""agents/rl/act.py: the ``act:`` section (dead zone, acceleration unit): validation, the transform's math, and a
+smoke run that trains with it and flies it on another spacecraft (the settings round-trip through config.yaml)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from agents.rl.act import ActConfig, ActTransform, accel_of_preset
+from agents.rl.config import RunConfig, load_run_config
+from agents.rl.obs import ObsConfig, ObsPipeline
+from agents.rl.policy import load_rl_policy
+from geosk_env.config import GeoSKConfig
+from geosk_env.dynamics.propagator import SPACECRAFT_PRESETS
+from geosk_env.observe import OBS_DIM, OBS_NAMES
+
+REPO = Path(__file__).resolve().parents[1]
+NEXT_ETS = GeoSKConfig(episode_days=1.0, terminate_on_exit=False)
+EUTELSAT = NEXT_ETS.with_overrides(spacecraft="eutelsat-115wb")
+
+
+def _f_over_m(name: str) -> float:
+    sc = SPACECRAFT_PRESETS[name]
+    return sc.thrust_n / sc.mass_kg
+
+
+@pytest.mark.parametrize("raw, message", [
+    ({"deadzone": 1.0}, r"deadzone must be in \[0, 1\).*got 1.0"),
+    ({"deadzone": -0.1}, r"deadzone must be in \[0, 1\).*got -0.1"),
+    ({"deadzone": "wide"}, r"deadzone must be a number.*'wide'"),
+    ({"deadzone": float("nan")}, r"deadzone must be in \[0, 1\).*nan"),
+    ({"deadzone_rescale": "yes"}, r"deadzone_rescale must be true or false, got 'yes'"),
+    ({"accel_unit": "voyager"}, r"unknown spacecraft preset 'voyager'; valid: \['eutelsat-115wb', 'next-ets'\]"),
+    ({"accel_unit": -1e-5}, r"accel_unit must be null, a spacecraft preset name or a positive number.*-1e-05"),
+    ({"accel_unit": 0}, r"accel_unit must be .*positive.*got 0"),
+    ({"dead_zone": 0.1}, r"unknown act key\(s\) \['dead_zone'\]; valid keys: \['accel_unit', 'deadzone', "),
+])
+def test_bad_act_settings_name_the_value(raw, message):
+    with pytest.raises(ValueError, match=message):
+        ActConfig.from_dict(raw)
+
+
+def test_run_config_act_section_validated_and_saved():
+    cfg = load_run_config(None, sets=["act.deadzone=0.25", "act.accel_unit=next-ets"])
+    assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets")
+    d = cfg.to_dict()
+    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets"}
+    assert RunConfig.from_dict(d) == cfg
+    assert load_run_config(None).act == ActConfig()  # the shipped default: the env action unchanged
+    assert ActConfig(accel_unit="1.5e-5").accel_unit == 1.5e-5  # YAML may give a number as a string
+    with pytest.raises(ValueError, match=r"--set: act: act deadzone must be in \[0, 1\).*got 2"):
+        load_run_config(None, sets=["act.deadzone=2"])
+
+
+def test_dead_zone_math():
+    a = np.array([[0.1, -0.2, 0.6], [-1.0, 0.35, -2.0]])  # -2: beyond the Box, clipped as SB3 clips
+    t = ActTransform(NEXT_ETS, ActConfig(deadzone=0.2))
+    expect = np.array([[0.0, 0.0, 0.4 / 0.8], [-1.0, 0.15 / 0.8, -1.0]])
+    np.testing.assert_allclose(t.to_env(a), expect, rtol=1e-6)
+    assert t.to_env(a).dtype == np.float32
+    # continuous at the dead-zone edge and onto [-1, 1]
+    edge = np.array([[0.2 + 1e-9, 1.0, -1.0]])
+    np.testing.assert_allclose(t.to_env(edge), [[0.0, 1.0, -1.0]], atol=1e-8)
+    cut = ActTransform(NEXT_ETS, ActConfig(deadzone=0.2, deadzone_rescale=False))
+    np.testing.assert_allclose(cut.to_env(a), [[0.0, 0.0, 0.6], [-1.0, 0.35, -1.0]], rtol=1e-6)
+    ident = ActTransform(NEXT_ETS, ActConfig())
+    assert ident.identity and np.array_equal(ident.to_env(a[:1]), a[:1].astype(np.float32))
+
+
+def test_acceleration_unit_is_the_same_acceleration_on_every_spacecraft():
+    ref = _f_over_m("next-ets")
+    assert accel_of_preset("next-ets") == pytest.approx(0.075 / 4500.0)
+    assert ActConfig(accel_unit="next-ets").accel_unit_mps2 == ref
+    a = np.array([[0.3, -0.5, 0.8]])
+    for sc_cfg, name in ((NEXT_ETS, "next-ets"), (EUTELSAT, "eutelsat-115wb")):
+        t = ActTransform(sc_cfg, ActConfig(accel_unit="next-ets"))
+        env_a = t.to_env(a)
+        # commanded acceleration = env action · F/m0 of the flown spacecraft = network action · Next-ETS's F/m0
+        np.testing.assert_allclose(env_a * _f_over_m(name), a * ref, rtol=1e-6)
+    eu = ActTransform(EUTELSAT, ActConfig(accel_unit="next-ets", deadzone=0.5))
+    assert eu.scale == pytest.approx(ref / _f_over_m("eutelsat-115wb"))  # Eutelsat's F/m0 is 4.49x Next-ETS's
+    np.testing.assert_allclose(eu.to_env(a), [[0.0, 0.0, 0.6 * eu.scale]], rtol=1e-6)
+    num = ActTransform(EUTELSAT, ActConfig(accel_unit=1e-5))
+    assert num.scale == pytest.approx(1e-5 / _f_over_m("eutelsat-115wb"))
+
+
+def test_observation_thrust_entries_in_the_agent_unit():
+    """prev_a_* and bias_* are divided by the scale; everything else is the pipeline's output unchanged."""
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-0.5, 0.5, (4, OBS_DIM))
+    obs[:, OBS_NAMES.index("propellant_used")] = 0.1
+    plain = ObsPipeline(EUTELSAT, ObsConfig())
+    unit = ObsPipeline(EUTELSAT, ObsConfig(), ActConfig(accel_unit="next-ets"))
+    x0, _ = plain.transform(obs, plain.initial_state(4))
+    x1, _ = unit.transform(obs, unit.initial_state(4))
+    names = unit.names
+    thrust = [i for i, n in enumerate(names) if n.startswith(("prev_a_", "bias_"))]
+    assert [names[i] for i in thrust] == ["prev_a_R", "prev_a_S", "prev_a_W", "bias_R", "bias_S", "bias_W"]
+    other = [i for i in range(len(names)) if i not in thrust]
+    np.testing.assert_array_equal(x1[:, other], x0[:, other])
+    np.testing.assert_allclose(x1[:, thrust], x0[:, thrust] / unit.act.scale, rtol=1e-5)
+    # prev action in the agent's unit: what the agent commanded (the env recorded its thrust fraction)
+    a = np.array([[0.1, -0.2, 0.15]])
+    obs2 = obs[:1].copy()
+    obs2[0, 16:19] = unit.act.to_env(a)[0]
+    x2, _ = unit.transform(obs2, unit.initial_state(1))
+    np.testing.assert_allclose(x2[0, 16:19], a[0], rtol=1e-5)
+
+
+def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
+    """train.py with an act section → config.yaml holds it → RLPolicy flies it on Eutelsat with the scale of
+    Eutelsat's F/m0, and its actions are the transform of the network's."""
+    res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
+                          "act", "--set", "act.deadzone=0.3", "--set", "act.accel_unit=next-ets"],
+                         cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    run = tmp_path / "act"
+    saved = yaml.safe_load((run / "config.yaml").read_text())
+    assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets"}
+    home = load_rl_policy(run)
+    assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets") and home.pipeline.act.scale == 1.0
+    away = load_rl_policy(run, scenario=EUTELSAT.with_overrides(station_lon_deg=-115.0))
+    assert away.pipeline.act.scale == pytest.approx(_f_over_m("next-ets") / _f_over_m("eutelsat-115wb"))
+    import gymnasium as gym
+    env = gym.make("GeoSK-v0", config=away.env_config)
+    obs, _ = env.reset(seed=1)
+    away.reset()
+    for _ in range(6):
+        a, state = away.predict(obs)
+        x, _ = away.network_input(obs[None], away.initial_state(1) if _ == 0 else prev_state)
+        raw, _ = away.model.predict(x, deterministic=True)
+        np.testing.assert_allclose(a, away.pipeline.act.to_env(raw)[0], rtol=1e-6)
+        assert np.all(np.abs(a) <= away.pipeline.act.scale + 1e-7)  # at most Next-ETS's acceleration
+        prev_state = state[None]
+        obs, *_ = env.step(a)
+    # evaluate.py flies it through the registry (scenario rebuild) without error
+    ev = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", str(run), "--days", "0.5", "--seeds",
+                         "0", "--config", "eutelsat_115wb.yaml", "--no-traces", "--no-report", "--quiet", "--out",
+                         str(tmp_path / "ev")], cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert ev.returncode == 0, ev.stdout + ev.stderr
+    assert (tmp_path / "ev" / "metrics.json").is_file()
