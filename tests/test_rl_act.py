@@ -61,14 +61,14 @@ def test_dead_zone_math():
     t = ActTransform(NEXT_ETS, ActConfig(deadzone=0.2))
     expect = np.array([[0.0, 0.0, 0.4 / 0.8], [-1.0, 0.15 / 0.8, -1.0]])
     np.testing.assert_allclose(t.to_env(a), expect, rtol=1e-6)
-    assert t.to_env(a).dtype == np.float32
+    assert t.to_env(a).dtype == np.float64 and t.to_env(a.astype(np.float32)).dtype == np.float32  # input's dtype
     # continuous at the dead-zone edge and onto [-1, 1]
     edge = np.array([[0.2 + 1e-9, 1.0, -1.0]])
     np.testing.assert_allclose(t.to_env(edge), [[0.0, 1.0, -1.0]], atol=1e-8)
     cut = ActTransform(NEXT_ETS, ActConfig(deadzone=0.2, deadzone_rescale=False))
     np.testing.assert_allclose(cut.to_env(a), [[0.0, 0.0, 0.6], [-1.0, 0.35, -1.0]], rtol=1e-6)
     ident = ActTransform(NEXT_ETS, ActConfig())
-    assert ident.identity and np.array_equal(ident.to_env(a[:1]), a[:1].astype(np.float32))
+    assert ident.identity and np.array_equal(ident.to_env(a[:1]), a[:1])  # unchanged, bit for bit
 
 
 def test_acceleration_unit_is_the_same_acceleration_on_every_spacecraft():

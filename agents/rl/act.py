@@ -106,16 +106,20 @@ class ActTransform:
         self.identity = self.config.deadzone == 0.0 and self.scale == 1.0
 
     def to_env(self, actions: np.ndarray) -> np.ndarray:
-        """Network actions (N, 3) (clipped to [-1, 1] as SB3 does) → env actions (N, 3) float32."""
-        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, 3), -1.0, 1.0)
+        """Network actions (N, 3) (clipped to [-1, 1] as SB3 does) → env actions (N, 3), in the input's float dtype
+        (float32 from SB3; the identity then passes SB3's actions to the env unchanged, bit for bit)."""
+        arr = np.asarray(actions)
+        dtype = arr.dtype if np.issubdtype(arr.dtype, np.floating) else np.float32
+        a = np.clip(arr.reshape(-1, 3), -1.0, 1.0)
         if self.identity:
-            return a.astype(np.float32)
+            return a.astype(dtype, copy=False)
+        a = a.astype(np.float64)
         d = self.config.deadzone
         if d > 0.0 and self.config.deadzone_rescale:
             a = np.sign(a) * np.maximum(np.abs(a) - d, 0.0) / (1.0 - d)
         elif d > 0.0:
             a = np.where(np.abs(a) > d, a, 0.0)
-        return (a * self.scale).astype(np.float32)
+        return (a * self.scale).astype(dtype)
 
     def obs_to_agent(self, x: np.ndarray, thrust_idx: np.ndarray) -> np.ndarray:
         """Network input entries ``thrust_idx`` (in units of the flown spacecraft's F/m₀) → the agent's unit."""

@@ -117,7 +117,8 @@ class RLPolicy(Policy):
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x, state = self.network_input(obs, state)
         actions, _ = self.model.predict(x, deterministic=self._deterministic)
-        return self.pipeline.act.to_env(actions), state  # the act transform of the training
+        actions = self.pipeline.act.to_env(np.asarray(actions, dtype=np.float32))  # the training's act transform
+        return actions.astype(np.float32, copy=False), state
 
 
 def _one_line(space: spaces.Space) -> str:
