@@ -58,7 +58,7 @@ def check_evaluation_folder(folder: Path, scenario: GeoSKConfig, days: float, po
             assert r["policy_sha256"] == sha[r["policy_source"]], (
                 f"{folder}: {r['policy']} flew other weights than {r['policy_source']} has now: re-run the report")
     assert doc["summary"] == _roundtrip(summarize(doc["runs"])), f"{folder}: summary is not that of its runs"
-    assert doc["ideal_dv"]["ideal_mps_per_year"] > 0
+    assert doc["ideal_dv"]["total_mps_per_year"] > 0 and doc["ideal_dv"]["physical_limit"]["total_mps_per_year"] > 0
     return doc
 
 

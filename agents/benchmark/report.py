@@ -244,7 +244,11 @@ def leaderboard_figure(board: Mapping[str, Any], path: Path, entries: Sequence[M
     entries = list(entries if entries is not None else board["suite_board"])
     styles = styles or policy_styles(list(board.get("policies") or sorted(e["policy"] for e in entries)))
     fig, ax = plt.subplots(figsize=(10.5, 0.42 * len(entries) + 1.4))
-    ymax = max([e["dv_over_ideal"]["max"] for e in entries if e.get("dv_over_ideal")] + [1.5])
+    maxes = sorted(e["dv_over_ideal"]["max"] for e in entries if e.get("dv_over_ideal"))
+    # one policy far off the rest (the released SAC at 8-50x the ideal) would squeeze every other bar to a sliver:
+    # cut the axis above the second-largest and write the off-scale values beside their bars
+    cap = 1.25 * max(maxes[-2], 1.5) if len(maxes) > 1 and maxes[-1] > 3.0 * max(maxes[-2], 1.0) else None
+    ymax = cap if cap is not None else max(maxes + [1.5])
     for i, e in enumerate(entries):
         y = -i
         r = e.get("dv_over_ideal")
@@ -256,12 +260,16 @@ def leaderboard_figure(board: Mapping[str, Any], path: Path, entries: Sequence[M
             continue
         ranked = e.get("rank") is not None
         col = styles.get(e["policy"], {}).get("color", "C0") if ranked else "0.75"
-        ax.barh(y, r["mean"], height=0.65, color=col, alpha=0.85 if ranked else 0.6,
+        off = cap is not None and r["max"] > cap
+        mean = min(r["mean"], cap) if off else r["mean"]
+        ax.barh(y, mean, height=0.65, color=col, alpha=0.85 if ranked else 0.6,
                 hatch=None if ranked else "///", edgecolor="0.3" if not ranked else col)
-        ax.errorbar([r["mean"]], [y], xerr=[[r["mean"] - r["min"]], [r["max"] - r["mean"]]], fmt="none", ecolor="k",
-                    capsize=3, lw=0.9)
-        note = f"{r['mean']:.2f}" + ("" if ranked else f"   {_short_status(e['status'])}")
-        ax.text(r["max"] + 0.01 * ymax, y, note, va="center", fontsize=7.5)
+        if r["mean"] < ymax:
+            ax.errorbar([r["mean"]], [y], xerr=[[r["mean"] - r["min"]], [min(r["max"], ymax) - r["mean"]]],
+                        fmt="none", ecolor="k", capsize=0 if off else 3, lw=0.9)
+        note = (f"{r['mean']:.2f} [{r['min']:.2f}, {r['max']:.2f}], off the scale" if off else f"{r['mean']:.2f}")
+        note += "" if ranked else f"   {_short_status(e['status'])}"
+        ax.text(min(r["max"], ymax) + 0.01 * ymax, y, note, va="center", fontsize=7.5)
     ax.axvline(1.0, color="k", lw=1.0)
     lim = board.get("limit_ratio")
     if lim:
@@ -269,7 +277,8 @@ def leaderboard_figure(board: Mapping[str, Any], path: Path, entries: Sequence[M
     ax.set_xlim(0.0, ymax * 1.35)
     ax.set_ylim(-len(entries) + 0.4, 0.8)
     ax.set_yticks([])
-    ax.set_xlabel("ΔV / ideal ΔV (1.0: the ideal; bars: range)")
+    ax.set_xlabel("ΔV / ideal ΔV (1.0: the ideal; bars: range)"
+                  + (f"; axis cut at {cap:.2f}, larger values written" if cap is not None else ""))
     ax.set_title(title or f"leaderboard, suite {board.get('suite', '')}: ranked by ΔV / ideal among policies "
                           "with zero violations")
     for side in ("top", "right", "left"):
