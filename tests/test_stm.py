@@ -79,7 +79,9 @@ def test_symplectic(props, x0):
     for k in range(2):
         assert stm.symplectic_defect(var[k], rn) < 1e-8
         assert stm.symplectic_defect(fd[k], rn) < 1e-8
-    assert stm.symplectic_defect(np.eye(6), rn) == 0.0
+    # the identity is symplectic: its defect is only the rounding of x / L * L on the diagonal (a few ulp; exactly 0
+    # on some CPUs, 1.1e-16 on another, with L from the fixture's state)
+    assert stm.symplectic_defect(np.eye(6), rn) <= 4 * np.finfo(float).eps
 
 
 def test_stm_input_errors(props, x0):
