@@ -236,3 +236,24 @@ def test_accelerations_batch_equals_single_calls():
         prop.accelerations(t, bad, v, 4500.0)
     with pytest.raises(ValueError, match="mass_kg"):
         prop.accelerations(t, r, v, -1.0)
+
+
+def test_lon_lat_radius_table_matches_the_erfa_path():
+    """The frame-table longitude/latitude (what the oracle's daily fit uses) against the ERFA reference path over a
+    sidereal day of GEO-like positions. Tolerance 1e-3 m at GEO: the table's interpolation is documented at the
+    sub-millimetre level (tests/test_timescales_frames.py), far below any window error that matters (0.01° = 7 km)."""
+    from geosk_env.dynamics.station import lon_lat_radius_table
+
+    prop = Propagator(EPOCH, (0.0, 10 * 86400.0), FORCE_MODEL_PRESETS["two-body"])
+    t = 3.0 * 86400.0 + np.arange(0.0, 86164.0, 600.0)
+    phase = 7.292115e-5 * t + 1.0
+    r = np.column_stack([42.164e6 * np.cos(phase), 42.164e6 * np.sin(phase), 3.0e4 * np.cos(0.3 * phase)])
+    lon_ref, lat_ref, rad_ref = lon_lat_radius(prop.epoch, t, r)
+    lon, lat, rad = lon_lat_radius_table(prop.frame_table, t, r)
+    assert np.max(np.abs(wrap_deg(lon - lon_ref))) * np.pi / 180.0 * 42.164e6 < 1e-3
+    assert np.max(np.abs(lat - lat_ref)) * np.pi / 180.0 * 42.164e6 < 1e-3
+    assert np.max(np.abs(rad - rad_ref)) < 1e-3
+    with pytest.raises(ValueError, match=r"t = 864001\.0 s is outside the frame table span"):
+        lon_lat_radius_table(prop.frame_table, [864001.0], r[:1])
+    with pytest.raises(ValueError, match=r"shape \(2, 3\)"):
+        lon_lat_radius_table(prop.frame_table, t[:2], r[:3])

@@ -50,7 +50,7 @@ from geosk_env.dynamics.constants import EARTH_ROTATION_RATE
 from geosk_env.dynamics.ideal_dv import (DAY_S, FIT_MIN_DAYS, NaturalDrift, natural_drift, secular_fit,
                                          sinc_half)
 from geosk_env.dynamics.propagator import Propagator
-from geosk_env.dynamics.station import lon_lat_radius
+from geosk_env.dynamics.station import lon_lat_radius_table
 
 from ..config import ConfigIO
 from .base import Policy
@@ -177,7 +177,8 @@ class OraclePolicy(Policy):
         """Fit of one sidereal day of predicted free motion from (t0, r, v, m) (module docstring)."""
         ts = t0 + np.arange(0.0, SIDEREAL_DAY_S + 1e-6, self.cfg.sample_s)
         traj = self.prop.propagate(r, v, m, t_out=ts)
-        lon, lat, _ = lon_lat_radius(self.prop.epoch, ts, traj.r_eme2000_m)
+        # the env's own frame table (what its observations use), not the ~100× slower ERFA reference path
+        lon, lat, _ = lon_lat_radius_table(self.prop.frame_table, ts, traj.r_eme2000_m)
         lon = np.radians((lon - self.env_config.station_lon_deg + 180.0) % 360.0 - 180.0)
         lat = np.radians(lat - self.env_config.station_lat_deg)
         ra = np.unwrap(np.arctan2(traj.r_eme2000_m[:, 1], traj.r_eme2000_m[:, 0]))

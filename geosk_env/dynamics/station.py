@@ -87,6 +87,32 @@ def lon_lat_radius_nb(frame_meta, frame_values, t_s, r_eme2000, rot_work, out):
     out[2] = rr
 
 
+@numba.njit(cache=True)
+def lon_lat_radius_batch_nb(frame_meta, frame_values, t_s, r_eme2000, out):
+    """:func:`lon_lat_radius_nb` over M times (M,) and EME2000 positions (M, 3) into out (M, 3) [rad, rad, m]."""
+    rot = np.empty((3, 3))
+    for k in range(t_s.shape[0]):
+        lon_lat_radius_nb(frame_meta, frame_values, t_s[k], r_eme2000[k], rot, out[k])
+
+
+def lon_lat_radius_table(frame_table: FrameTable, t_s, r_eme2000_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Geocentric east longitude [deg, (−180, 180]], latitude [deg], radius [m] through a propagator's frame table
+    (the env's own interpolated ITRF↔EME2000 rotation: what its observations use; :func:`lon_lat_radius` is the
+    ERFA reference path, ~100× slower). ValueError if a time is outside the table's span."""
+    t = np.ascontiguousarray(np.atleast_1d(np.asarray(t_s, dtype=float)))
+    r = np.ascontiguousarray(np.atleast_2d(np.asarray(r_eme2000_m, dtype=float)))
+    if r.shape != (t.size, 3):
+        raise ValueError(f"lon_lat_radius_table: positions must have shape ({t.size}, 3) for {t.size} times, "
+                         f"got {r.shape}")
+    bad = t[(t < frame_table.t_start_s) | (t > frame_table.t_end_s)]
+    if bad.size:
+        raise ValueError(f"lon_lat_radius_table: t = {bad[0]} s is outside the frame table span "
+                         f"[{frame_table.t_start_s}, {frame_table.t_end_s}] s (TT seconds since {frame_table.epoch.utc_iso})")
+    out = np.empty((t.size, 3))
+    lon_lat_radius_batch_nb(frame_table.meta, frame_table.values, t, r, out)
+    return np.degrees(out[:, 0]), np.degrees(out[:, 1]), out[:, 2]
+
+
 def lon_lat_radius(epoch: Epoch, t_s, r_eme2000_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Geocentric east longitude [deg, (−180, 180]], latitude [deg], radius [m] (erfa path, vectorized)."""
     t = np.atleast_1d(np.asarray(t_s, dtype=float))
@@ -115,5 +141,6 @@ def rsw_deviation(r, v, r_ref, v_ref) -> tuple[np.ndarray, np.ndarray]:
     return np.einsum("...ij,...j->...i", basis, dr), np.einsum("...ij,...j->...i", basis, dv)
 
 
-__all__ = ["StationPoint", "station_state_eme2000_nb", "lon_lat_radius_nb", "lon_lat_radius", "wrap_deg",
+__all__ = ["StationPoint", "station_state_eme2000_nb", "lon_lat_radius_nb", "lon_lat_radius_batch_nb",
+           "lon_lat_radius_table", "lon_lat_radius", "wrap_deg",
            "rsw_basis", "rsw_deviation", "FrameTable"]
