@@ -15,6 +15,7 @@ import numbers
 import threading
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -412,11 +413,29 @@ class Engine:
     def step(self, actions, rngs: list[np.random.Generator], draw: np.ndarray | None = None) -> StepResult:
         """Advance every satellite by one control interval. ``draw[i]`` False skips satellite i's noise draw
         (it is about to be reset, so its random stream must stay where a single env's would be)."""
+        term, trunc = self._advance(actions, rngs, draw)
+        o = self.out
+        return StepResult(o[:, O_OBS:O_OBS + OBS_DIM].astype(np.float32), o[:, O_REWARD].copy(), term, trunc,
+                          self.step_info(o, self.state))
+
+    def step_one(self, actions, rng: np.random.Generator) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The single env's step (n = 1): what :meth:`step` gives, satellite 0's entries taken out — observation
+        (19,) float32, reward, terminated, truncated, info of scalars and (3,)/(6,) vectors — without building the
+        batched info first (a quarter of a single env's step on its own)."""
+        term, trunc = self._advance(actions, [rng], None)
+        o, st = self.out[0], self.state[0]
+        return (o[O_OBS:O_OBS + OBS_DIM].astype(np.float32), float(o[O_REWARD]), bool(term[0]), bool(trunc[0]),
+                self.step_info(o, st))
+
+    def _advance(self, actions, rngs: list[np.random.Generator], draw: np.ndarray | None) -> tuple[np.ndarray,
+                                                                                                   np.ndarray]:
+        """The step itself (checks, noise draws, kernel, end bookkeeping); (terminated, truncated) flags (N,)."""
         a = self.check_actions(actions)
         st = self.state
         if draw is None:
             active = None
-            self.check_steppable(np.ones(self.n, dtype=bool))
+            if not self._all_steppable:
+                self.check_steppable(np.ones(self.n, dtype=bool))
             if self._skips:
                 st[:, S_SKIP] = 0.0
                 self._skips = False
@@ -452,31 +471,36 @@ class Engine:
                 self._done_reason[i] = ("truncated" if trunc[i] else
                                         "terminated: propellant exhausted" if exhausted[i] else
                                         "terminated: left the window")
-        diag = o[:, O_DIAG:O_DIAG + DIAG_DIM]
-        info = {
-            "t_s": st[:, S_T].copy(),
-            "elapsed_s": st[:, S_T] - st[:, S_T_START],
-            "rsw_deviation_m": diag[:, D_DR:D_DR + 3].copy(),
-            "rsw_velocity_deviation_mps": diag[:, D_DV:D_DV + 3].copy(),
-            "lon_err_deg": diag[:, D_LON].copy(),
-            "lat_err_deg": diag[:, D_LAT].copy(),
-            "radial_err_m": diag[:, D_RAD].copy(),
-            "dv_mps": o[:, O_DV].copy(),
-            "dv_total_mps": st[:, S_DV_TOTAL].copy(),
-            "propellant_used_kg": st[:, S_M0] - st[:, S_Y + 6],
-            "thrust_on_time_s": o[:, O_ON].copy(),
-            "thrust_on_time_total_s": st[:, S_ON_TOTAL].copy(),
-            "outside_window": o[:, O_OUTSIDE] != 0.0,
-            "outside_lon": o[:, O_OUT_LON] != 0.0,
-            "outside_lat": o[:, O_OUT_LAT] != 0.0,
-            "outside_radial": o[:, O_OUT_RAD] != 0.0,
-            "r_eme2000_m": st[:, S_Y:S_Y + 3].copy(),
-            "v_eme2000_mps": st[:, S_Y + 3:S_Y + 6].copy(),
-            "mass_kg": st[:, S_Y + 6].copy(),
-            "fix_eme2000": o[:, O_FIX:O_FIX + 6].copy(),
-            "rhs_calls": o[:, O_RHS].copy(),
-            "propellant_remaining_kg": st[:, S_Y + 6] - self.sc.dry_mass_kg,
-            "propellant_exhausted": exhausted,
-            "reward_terms": dict(zip(TERM_NAMES, o[:, O_TERMS:O_TERMS + N_TERMS].T.copy())),
+        return term, trunc
+
+    def step_info(self, o: np.ndarray, st: np.ndarray) -> dict[str, Any]:
+        """The step info of kernel outputs ``o`` and states ``st``: (N, ·) rows give (N, …) arrays (the batched
+        env), one row (·,) gives its scalars and (3,) vectors (the single env: what indexing the batch at 0 gives;
+        ``[()]`` turns the 0-d arrays that ``row[..., j]`` gives into NumPy scalars and leaves (N,) arrays as they are)."""
+        diag = o[..., O_DIAG:O_DIAG + DIAG_DIM]
+        return {
+            "t_s": st[..., S_T].copy()[()],
+            "elapsed_s": st[..., S_T] - st[..., S_T_START],
+            "rsw_deviation_m": diag[..., D_DR:D_DR + 3].copy(),
+            "rsw_velocity_deviation_mps": diag[..., D_DV:D_DV + 3].copy(),
+            "lon_err_deg": diag[..., D_LON].copy()[()],
+            "lat_err_deg": diag[..., D_LAT].copy()[()],
+            "radial_err_m": diag[..., D_RAD].copy()[()],
+            "dv_mps": o[..., O_DV].copy()[()],
+            "dv_total_mps": st[..., S_DV_TOTAL].copy()[()],
+            "propellant_used_kg": st[..., S_M0] - st[..., S_Y + 6],
+            "thrust_on_time_s": o[..., O_ON].copy()[()],
+            "thrust_on_time_total_s": st[..., S_ON_TOTAL].copy()[()],
+            "outside_window": o[..., O_OUTSIDE] != 0.0,
+            "outside_lon": o[..., O_OUT_LON] != 0.0,
+            "outside_lat": o[..., O_OUT_LAT] != 0.0,
+            "outside_radial": o[..., O_OUT_RAD] != 0.0,
+            "r_eme2000_m": st[..., S_Y:S_Y + 3].copy(),
+            "v_eme2000_mps": st[..., S_Y + 3:S_Y + 6].copy(),
+            "mass_kg": st[..., S_Y + 6].copy()[()],
+            "fix_eme2000": o[..., O_FIX:O_FIX + 6].copy(),
+            "rhs_calls": o[..., O_RHS].copy()[()],
+            "propellant_remaining_kg": st[..., S_Y + 6] - self.sc.dry_mass_kg,
+            "propellant_exhausted": o[..., O_EXHAUSTED] != 0.0,
+            "reward_terms": dict(zip(TERM_NAMES, o[..., O_TERMS:O_TERMS + N_TERMS].T.copy())),  # (terms, N) or (terms,)
         }
-        return StepResult(o[:, O_OBS:O_OBS + OBS_DIM].astype(np.float32), o[:, O_REWARD].copy(), term, trunc, info)

@@ -170,14 +170,13 @@ class GeoSKEnv(gym.Env):
         eng = self.engine
         eng.enter("step")  # the hot path: a plain acquire/release instead of the context manager
         try:
-            res = eng.step(a.reshape(1, 3), [self.np_random])
+            obs, reward, terminated, truncated, info = eng.step_one(a.reshape(1, 3), self.np_random)
         finally:
             eng._lock.release()
-        info = _first(res.info)
         self._history.append((float(info["lon_err_deg"]), float(info["lat_err_deg"])))
         if self.render_mode == "human":
             self.render()
-        return res.obs[0], float(res.reward[0]), bool(res.terminated[0]), bool(res.truncated[0]), info
+        return obs, reward, terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:

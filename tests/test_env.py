@@ -553,3 +553,24 @@ def test_sb3_dummy_vec_env_over_single_envs():
     assert dones.all() and all("terminal_observation" in d for d in infos)
     assert obs.shape == (2, 19) and np.isfinite(obs).all()
     venv.close()
+
+
+def test_single_env_info_is_the_batched_info_row():
+    """The single env's fast step (Engine.step_one) returns exactly satellite 0's entries of the batched step info:
+    the same keys, value types (NumPy scalars, (3,)/(6,) arrays, the nested reward terms) and values."""
+    from geosk_env.env import _first
+
+    env = GeoSKEnv(episode_days=FIVE_STEPS_DAYS)
+    env.reset(seed=3)
+    obs, reward, term, trunc, info = env.step(np.array([0.3, -0.2, 0.5], dtype=np.float32))
+    eng = env.engine
+    batched = _first(eng.step_info(eng.out, eng.state))
+    assert list(info) == list(batched)
+    for k, v in batched.items():
+        assert type(info[k]) is type(v), k
+        if isinstance(v, dict):
+            assert list(info[k]) == list(v) and all(info[k][t] == v[t] and type(info[k][t]) is type(v[t]) for t in v)
+        else:
+            assert np.array_equal(info[k], v), k
+    assert obs.dtype == np.float32 and obs.shape == (19,) and type(reward) is float
+    assert type(term) is bool and type(trunc) is bool
