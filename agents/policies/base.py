@@ -97,22 +97,20 @@ class Policy(ABC):
             raise ValueError(f"observation must have shape ({OBS_DIM},) or (N, {OBS_DIM}), got {obs.shape}")
         obs2 = obs.reshape(1, OBS_DIM) if single else obs
         n = obs2.shape[0]
-        bad = first_non_finite(obs2)
-        if bad:
-            raise ValueError(f"observation holds a non-finite value {bad}")
-        if episode_start is None:
-            start = np.zeros(n, dtype=bool)
-        else:
-            start = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,)).copy()
-        st = self._state if state is None else np.array(state, dtype=float, copy=True)
+        if not np.isfinite(obs2).all():
+            raise ValueError(f"observation holds a non-finite value {first_non_finite(obs2)}")
+        # (a per-step path: no arrays built for the common cases, one copy of the state)
+        start = None
+        if episode_start is not None and episode_start is not False:
+            start = np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,))
+        st = self._state if state is None else np.asarray(state, dtype=float)
         if st is not None:
             st = st.reshape(1, -1) if single and st.ndim == 1 else st
             if st.shape[0] != n:
                 st = None
-        if st is None:
-            st = self.initial_state(n)
-        st = np.array(st, dtype=float)
-        if start.any():
+        # a copy: _act may write into it, and the caller may hold the state returned last time
+        st = np.asarray(self.initial_state(n), dtype=float) if st is None else np.array(st, dtype=float)
+        if start is not None and start.any():
             st[start] = self.initial_state(int(start.sum()))
         actions, st = self._act(obs2, st)
         actions = np.asarray(actions, dtype=np.float32)
