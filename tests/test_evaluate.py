@@ -195,6 +195,7 @@ def test_agent_fast_path_gives_sb3_predict_actions_bit_for_bit(name):
     x = (rng.standard_normal((64, pol.model.observation_space.shape[0])) * np.r_[np.ones(32), np.full(32, 8.0)][:, None]
          ).astype(np.float32)
     want = pol.model.predict(x, deterministic=True)[0]
+    assert pol._deterministic_mean is not None  # the released agents take the network-mean path, not _predict
     assert np.array_equal(pol._network_actions(x), want)
     for row in x[:4]:  # one row at a time, as an episode runs (torch's batched and single-row sums may round apart)
         assert np.array_equal(pol._network_actions(row[None]), pol.model.predict(row[None], deterministic=True)[0])

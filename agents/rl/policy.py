@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import pickle
 import re
+from functools import cached_property
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 import yaml
@@ -121,6 +122,32 @@ class RLPolicy(Policy):
         return actions.astype(np.float32, copy=False), state
 
 
+    @cached_property
+    def _deterministic_mean(self) -> Callable[[Any, Any], Any] | None:
+        """The deterministic action as the network's mean alone, for the two policy classes released here; None
+        otherwise (then SB3's ``_predict``). SB3 builds a torch distribution and takes its mode — the mean (PPO's
+        diagonal Gaussian) or tanh of it (SAC's squashed Gaussian) — so the same operations on the same tensors
+        without the distribution object (~a third of a network call) give the same actions bit for bit."""
+        from stable_baselines3.common.distributions import DiagGaussianDistribution, SquashedDiagGaussianDistribution
+        from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+        from stable_baselines3.sac.policies import SACPolicy
+
+        pol = self.model.policy
+        if isinstance(pol, ActorCriticPolicy) and type(pol.action_dist) is DiagGaussianDistribution:
+            def ppo_mean(p, obs):  # ActorCriticPolicy.get_distribution → mode()
+                features = BaseModel.extract_features(p, obs, p.pi_features_extractor)
+                return p.action_net(p.mlp_extractor.forward_actor(features))
+            return ppo_mean
+        if (isinstance(pol, SACPolicy) and not pol.actor.use_sde
+                and type(pol.actor.action_dist) is SquashedDiagGaussianDistribution):
+            import torch as th
+
+            def sac_mean(p, obs):  # Actor.forward → SquashedDiagGaussianDistribution.mode()
+                a = p.actor
+                return th.tanh(a.mu(a.latent_pi(a.extract_features(obs, a.features_extractor))))
+            return sac_mean
+        return None
+
     def _network_actions(self, x: np.ndarray) -> np.ndarray:
         """``model.predict(x, deterministic)`` without its per-call overhead: SB3's ``predict`` switches every module
         to eval mode and re-checks the input on each call (measured: 10-25 % of an agent's evaluation step). The
@@ -133,7 +160,9 @@ class RLPolicy(Policy):
             pol.set_training_mode(False)
         with th.no_grad():
             obs = th.as_tensor(np.asarray(x).reshape((-1, *pol.observation_space.shape)), device=pol.device)
-            actions = pol._predict(obs, deterministic=self._deterministic).cpu().numpy()
+            mean = self._deterministic_mean if self._deterministic else None
+            actions = (mean(pol, obs) if mean is not None else pol._predict(obs, deterministic=self._deterministic))
+            actions = actions.cpu().numpy()
         space = pol.action_space
         actions = actions.reshape((-1, *space.shape))
         if isinstance(space, spaces.Box):
