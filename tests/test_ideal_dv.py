@@ -214,3 +214,25 @@ def test_episode_bound_subtracts_the_box_credit():
         assert lim.episode_bound_mps == pytest.approx(
             max(lim.limit_mps - lim.ns_start_offset_mps - lim.ns_box_credit_mps, 0.0), abs=1e-12)
     assert wide.ns_box_credit_mps > narrow.ns_box_credit_mps  # a wider target leaves more inclination unpaid
+
+
+def test_natural_drift_station_and_pole_match_the_erfa_path():
+    """natural_drift samples the station state and the ITRF pole through the frame table; against the ERFA
+    reference path over 20 days: positions within 1e-3 m, velocities within 5e-6 m/s (the table's ±0.5 s central
+    difference divides its ~1e-6 m interpolation noise by 1 s: 1.5e-6 m/s measured, 5e-10 of 3 075 m/s), the pole within 1e-11 rad (0.4 mm at GEO) — each far below what moves an
+    ideal ΔV figure (1e-11 rad of pole is 3e-8 m/s of N–S ΔV)."""
+    from geosk_env.dynamics.frames import itrf_to_eme2000_matrix
+    from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, Propagator
+    from geosk_env.dynamics.station import StationPoint, station_pv_pole_batch_nb
+
+    prop = Propagator("2024-03-21T12:00:00Z", (0.0, 21 * 86400.0), FORCE_MODEL_PRESETS["two-body"])
+    st = StationPoint(143.0, 0.0, 42165750.0)
+    t = np.linspace(0.0, 20 * 86400.0, 97)
+    x, pole = np.empty((t.size, 6)), np.empty((t.size, 2))
+    ft = prop.frame_table
+    station_pv_pole_batch_nb(ft.meta, ft.values, np.ascontiguousarray(st.r_itrf_m), t, x, pole)
+    r_ref, v_ref = st.state_eme2000(prop.epoch, t)
+    pole_ref = itrf_to_eme2000_matrix(prop.epoch, t)[:, :2, 2]
+    assert np.max(np.abs(x[:, :3] - r_ref)) < 1e-3
+    assert np.max(np.abs(x[:, 3:] - v_ref)) < 5e-6
+    assert np.max(np.abs(pole - pole_ref)) < 1e-11

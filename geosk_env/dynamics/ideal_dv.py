@@ -127,9 +127,8 @@ def natural_drift(config, days: float, step_s: float = 1800.0) -> NaturalDrift:
 
     1800 s resolves the daily and half-daily luni-solar terms (halving it changes the result by < 0.1 %).
     """
-    from .frames import itrf_to_eme2000_matrix
     from .propagator import Propagator
-    from .station import StationPoint
+    from .station import StationPoint, station_pv_pole_batch_nb
 
     days = float(days)
     if not (days > 0.0 and math.isfinite(days)):
@@ -141,7 +140,12 @@ def natural_drift(config, days: float, step_s: float = 1800.0) -> NaturalDrift:
                       config.integrator)
     station = StationPoint(config.station_lon_deg, config.station_lat_deg, config.station_radius_m)
     t = np.linspace(0.0, span, int(round(span / step_s)) + 1)
-    r, v = station.state_eme2000(prop.epoch, t)
+    # the station state and the ITRF pole through the propagator's frame table (the env's own frames; the ERFA
+    # path agrees within 1e-3 m at GEO, tests/test_ideal_dv.py, and took 90 % of this function's time)
+    ft = prop.frame_table
+    x, pole = np.empty((t.size, 6)), np.empty((t.size, 2))
+    station_pv_pole_batch_nb(ft.meta, ft.values, np.ascontiguousarray(station.r_itrf_m), t, x, pole)
+    r, v = x[:, :3], x[:, 3:]
     mass = float(config.spacecraft_model.mass_kg)
     rn = np.linalg.norm(r, axis=1, keepdims=True)
     a_p = prop.accelerations(t, r, v, mass) + GM_EARTH_EGM96 * r / rn ** 3
@@ -152,7 +156,6 @@ def natural_drift(config, days: float, step_s: float = 1800.0) -> NaturalDrift:
     dt = np.diff(t)
     cum_torque = np.vstack([np.zeros(2), np.cumsum(0.5 * (torque_xy[1:] + torque_xy[:-1]) * dt[:, None], axis=0)])
     along = np.concatenate([[0.0], np.cumsum(0.5 * (a_s[1:] + a_s[:-1]) * dt)])
-    pole = itrf_to_eme2000_matrix(prop.epoch, t)[:, :2, 2]
     # eccentricity vector (Gauss's equations for a near-circular equatorial orbit, L the station's right ascension)
     a_r = np.sum(a_p * r / rn, axis=1)
     lam = np.arctan2(r[:, 1], r[:, 0])

@@ -95,6 +95,18 @@ def lon_lat_radius_batch_nb(frame_meta, frame_values, t_s, r_eme2000, out):
         lon_lat_radius_nb(frame_meta, frame_values, t_s[k], r_eme2000[k], rot, out[k])
 
 
+@numba.njit(cache=True)
+def station_pv_pole_batch_nb(frame_meta, frame_values, r_itrf, t_s, out_x, out_pole):
+    """Station EME2000 states (M, 6) (:func:`station_state_eme2000_nb`) and the x, y components (M, 2) of the ITRF
+    pole (z axis) in EME2000 at TT seconds t_s (M,), through the frame table."""
+    rot = np.empty((3, 3))
+    for k in range(t_s.shape[0]):
+        station_state_eme2000_nb(frame_meta, frame_values, r_itrf, t_s[k], rot, out_x[k, 0:3], out_x[k, 3:6])
+        rot_itrf_to_eme2000_nb(frame_meta, frame_values, t_s[k], rot)
+        out_pole[k, 0] = rot[0, 2]
+        out_pole[k, 1] = rot[1, 2]
+
+
 def lon_lat_radius_table(frame_table: FrameTable, t_s, r_eme2000_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Geocentric east longitude [deg, (−180, 180]], latitude [deg], radius [m] through a propagator's frame table
     (the env's own interpolated ITRF↔EME2000 rotation: what its observations use; :func:`lon_lat_radius` is the
@@ -142,5 +154,6 @@ def rsw_deviation(r, v, r_ref, v_ref) -> tuple[np.ndarray, np.ndarray]:
 
 
 __all__ = ["StationPoint", "station_state_eme2000_nb", "lon_lat_radius_nb", "lon_lat_radius_batch_nb",
+           "station_pv_pole_batch_nb",
            "lon_lat_radius_table", "lon_lat_radius", "wrap_deg",
            "rsw_basis", "rsw_deviation", "FrameTable"]
