@@ -151,7 +151,10 @@ def test_filter_removes_most_of_the_gps_velocity_noise():
 
 
 def test_throttle_rsw_path_is_the_zoh_of_the_rl_filter():
-    """throttle/RSW keeps the original arithmetic (what the RL agents were trained with): z⁻ = Φ z + Γ (u + a_nat)."""
+    """throttle/RSW keeps the original arithmetic (what the RL agents were trained with): z⁻ = Φ z + Γ (u + a_nat).
+
+    To rounding: the compiled step (agents/policies/_nav_nb.py) sums the products in its own order (measured
+    ≤ 1 ulp, 4.7e-16 relative, here); every mode against the NumPy formulas: tests/test_nav_compiled.py."""
     cfg = GeoSKConfig(episode_days=1.0, terminate_on_exit=False)
     f = NavFilter(cfg)
     assert f.zoh_exact and f.arc_coefs is None
@@ -168,7 +171,7 @@ def test_throttle_rsw_path_is_the_zoh_of_the_rl_filter():
     y = np.concatenate([o[:, :3] * f.pos_scale_m, o[:, 3:6]], axis=1)
     y[:, 3] += OMEGA_STATION * y[:, 1]
     y[:, 4] -= OMEGA_STATION * y[:, 0]
-    assert np.array_equal(z, pred + (y - pred[:, :6]) @ f.gain.T)
+    np.testing.assert_allclose(z, pred + (y - pred[:, :6]) @ f.gain.T, rtol=1e-14, atol=0.0)
 
 
 # ----------------------------------------------------------------------------------------------------------------

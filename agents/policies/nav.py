@@ -49,19 +49,26 @@ import numpy as np
 import scipy.linalg as sla
 
 from geosk_env.config import GeoSKConfig
+from geosk_env.dynamics.frames import META_SIZE as FRAME_META_SIZE
+from geosk_env.dynamics.frames import N_COLS as FRAME_N_COLS
 from geosk_env.dynamics.frames import build_frame_table
 from geosk_env.dynamics.rsw import rsw_rows_nb
 from geosk_env.dynamics.station import StationPoint
 from geosk_env.dynamics.timescales import Epoch
 from geosk_env.observe import (OBS_DIM, OBS_FIX_DR, OBS_FIX_DV, OBS_LAT_ERR, OBS_LON_ERR, OBS_PREV_ACTION,
-                               station_states_nb)
+                               OBS_PROPELLANT, OBS_SUN, VEL_SCALE_MPS, station_states_nb)
 
 from ..config import ConfigIO, check_bool, check_float
-from .base import Policy, first_non_finite, fix_deviation, mass_from_obs, position_scale_m
-from .relmotion import (OMEGA_STATION, StationAccel, bias_observer, cw_matrices, discretize_zoh,
-                        inertial_velocity_difference, rotating_velocity)
+from . import _nav_nb
+from .base import Policy, first_non_finite, position_scale_m
+from .relmotion import OMEGA_STATION, StationAccel, bias_observer, cw_matrices, discretize_zoh
+
+if ((_nav_nb.FIX_DR, _nav_nb.FIX_DV, _nav_nb.PROPELLANT, _nav_nb.PREV_ACTION, _nav_nb.LON_ERR, _nav_nb.LAT_ERR)
+        != (OBS_FIX_DR.start, OBS_FIX_DV.start, OBS_PROPELLANT, OBS_PREV_ACTION.start, OBS_LON_ERR, OBS_LAT_ERR)):
+    raise ImportError("agents/policies/_nav_nb.py: its observation columns differ from geosk_env.observe's")
 
 PULSE_MIN_S = 1e-3          # the env's shortest pulse (engine.step_batch_nb)
+_NO_TIDES = np.zeros((0, 3))  # the compiled step's tide table when the natural acceleration is off
 ACTION_ON = 1e-9            # the env thrusts only above this action norm
 # what the filter and the wrapped policy must agree on (the meaning of an action and of an observation)
 MATCHING_ENV_KEYS = ("action_mode", "action_frame", "control_interval_s", "spacecraft", "station_lon_deg",
@@ -200,7 +207,8 @@ class NavFilter:
         ad, bd = discretize_zoh(a_c, b_c, c.control_interval_s)
         # GPS sigmas floored at 1 m and 1 mm/s (bias_observer's defaults)
         observer = bias_observer(ad, bd, c.gps_noise.sigmas(), s.filter_accel_sigma_mps2, s.filter_bias_walk_mps2)
-        self.phi, self.gam, self.gain = observer.phi, observer.gam, observer.gain
+        self.phi, self.gam, self.gain = (np.ascontiguousarray(m, dtype=float)
+                                         for m in (observer.phi, observer.gam, observer.gain))
         self._natural = (StationAccel.build(c.force_model_resolved, self.r0, spacecraft=c.spacecraft_model)
                          if s.filter_natural_accel else None)
         self._init_thrust_model(c, a_c, b_c)
@@ -213,11 +221,22 @@ class NavFilter:
         # prediction is exact; this branch keeps the arithmetic of the filter the RL agents were trained with
         self.zoh_exact = self.throttle and not self.inertial
         self.arc_coefs = None
+        # what the compiled step reads when a mode does not use it (same dtypes and flags as the real ones, so
+        # that one compiled specialization serves every mode)
+        # (zoh_exact: thrust_response's whole-step Γ is the ZOH Γ, the arc series' Γ(Δt) there to 1e-14)
+        self._arc_coefs_nb, self._gamma_full_nb = np.zeros((0, 6, 3)), np.array(self.gam[:6], order="C")
         if not self.zoh_exact:
             rot = frame_rotation_generator(OMEGA_STATION, c.station_lat_deg) if self.inertial else np.zeros((3, 3))
             self.arc_coefs = arc_input_coefficients(a_c, b_c, rot, self.dt_s)
             self.gamma_full = arc_input_matrix(self.arc_coefs, np.ones(1))[0]  # a whole step (throttle)
+            self._arc_coefs_nb = np.ascontiguousarray(self.arc_coefs, dtype=float)
+            self._gamma_full_nb = np.array(self.gamma_full, dtype=float, order="C")
         self._frames = None
+        self.span_end_s = 0.0
+        meta, values = np.zeros(FRAME_META_SIZE), np.zeros((1, FRAME_N_COLS))
+        meta.setflags(write=False)  # the frame table's arrays are read-only
+        values.setflags(write=False)
+        self._frame_arrays = (meta, values, np.zeros(3))
         if self.inertial:
             if c.epoch_range_days != 0.0:
                 raise ValueError("the navigation filter with action_frame 'EME2000' rotates the inertial thrust "
@@ -226,7 +245,8 @@ class NavFilter:
             self.span_end_s = (c.steps_per_episode + 2) * self.dt_s
             self._frames = build_frame_table(Epoch.from_utc_iso(str(c.epoch)), 0.0, self.span_end_s)
             station = StationPoint(c.station_lon_deg, c.station_lat_deg, c.station_radius_m)
-            self._r_station_itrf = np.ascontiguousarray(station.r_itrf_m)
+            self._r_station_itrf = np.ascontiguousarray(station.r_itrf_m, dtype=float)
+            self._frame_arrays = (self._frames.meta, self._frames.values, self._r_station_itrf)
 
     def station_basis(self, t_s: np.ndarray) -> np.ndarray:
         """Station RSW bases (N, 3, 3) at TT seconds t_s (N,) after the epoch: rows R̂, Ŝ, Ŵ; u_rsw = basis @ u_eme.
@@ -250,29 +270,28 @@ class NavFilter:
         obs[OBS_PREV_ACTION] is the command of that step after the env's norm clipping; ``fixes`` (N,) the fixes
         filtered before this one (the step started at (fixes − 1)·Δt). Rows with fixes = 0 are fresh (no step yet).
         """
-        n = obs.shape[0]
-        dz = np.zeros((n, 6))
-        a = obs[:, OBS_PREV_ACTION].astype(float)
-        level = np.linalg.norm(a, axis=1)
-        on = (level > ACTION_ON) & (fixes > 0)
-        if not on.any():
-            return dz
-        a, level, f_over_m = a[on], level[on], self.thrust_n / mass_kg[on]
-        a = a / np.maximum(level, 1.0)[:, None]  # the env scales norms above 1 to 1
-        level = np.minimum(level, 1.0)
-        if self.throttle:  # |a|·F over the whole step
-            u = a * f_over_m[:, None]
-            s = np.ones(level.size)
-        else:  # F along a/|a| for τ = |a|·Δt from the step start
-            u = a / level[:, None] * f_over_m[:, None]
-            s = np.maximum(level * self.dt_s, PULSE_MIN_S) / self.dt_s
-        if self.inertial:  # EME2000 direction → station RSW at the step start; its turn during the arc is in Γ
-            t_start = (fixes[on] - 1.0) * self.dt_s
-            u = np.einsum("nij,nj->ni", self.station_basis(t_start), u)
-        gamma = (np.broadcast_to(self.gamma_full, (u.shape[0], 6, 3)) if self.throttle
-                 else arc_input_matrix(self.arc_coefs, s))
-        dz[on] = np.einsum("nij,nj->ni", gamma, u)
+        obs = np.ascontiguousarray(obs, dtype=float)
+        fixes = np.ascontiguousarray(np.asarray(fixes, dtype=float).reshape(-1))
+        mass_kg = np.ascontiguousarray(np.asarray(mass_kg, dtype=float).reshape(-1))
+        dz = np.empty((obs.shape[0], 6))
+        bad = _nav_nb.thrust_response_nb(obs, fixes, mass_kg, *self._thrust_args(), dz)
+        if bad != _nav_nb.OK:
+            self._raise_step_time(fixes[bad])
         return dz
+
+    def _thrust_args(self) -> tuple:
+        """The thrust model's arguments of the compiled kernels (read at each call: the mode flags may be set)."""
+        if not self.throttle and self.arc_coefs is None:
+            raise ValueError("navigation filter: pulse arcs need the arc input coefficients; this filter was built "
+                             "for throttle/RSW (zoh_exact)")
+        meta, values, r_itrf = self._frame_arrays
+        return (self.thrust_n, self.dt_s, ACTION_ON, PULSE_MIN_S, self.span_end_s, bool(self.throttle),
+                bool(self.inertial), self._gamma_full_nb, self._arc_coefs_nb, meta, values, r_itrf)
+
+    def _raise_step_time(self, fixes: float) -> None:
+        t = (float(fixes) - 1.0) * self.dt_s
+        raise ValueError(f"navigation filter: step time {t} s is outside the episode [0, {self.span_end_s}] s "
+                         "the filter was built for (its env config's episode_days)")
 
     # -- natural acceleration --------------------------------------------------------------------------------
     def natural_accel(self, obs: np.ndarray) -> np.ndarray:
@@ -288,37 +307,38 @@ class NavFilter:
 
     def check_input(self, obs: Any, state: Any) -> tuple[np.ndarray, np.ndarray]:
         """(N, 19) observations and (N, 11) states as float arrays; ValueError naming a bad shape or value."""
-        obs = np.asarray(obs, dtype=float)
-        state = np.asarray(state, dtype=float)
+        obs = np.ascontiguousarray(obs, dtype=float)
+        state = np.ascontiguousarray(state, dtype=float)
         if obs.ndim != 2 or obs.shape[1] != OBS_DIM:
             raise ValueError(f"navigation filter: observations must have shape (N, {OBS_DIM}), got {obs.shape}")
         if state.shape != (obs.shape[0], self.STATE_DIM):
             raise ValueError(f"navigation filter: state must have shape ({obs.shape[0]}, {self.STATE_DIM}) for "
                              f"{obs.shape[0]} observation(s), got {state.shape}")
-        bad = first_non_finite(obs)
-        if bad:
-            raise ValueError(f"navigation filter: non-finite observation {bad}")
+        if not _nav_nb.all_finite_nb(obs):  # the fast check; the message names the first bad value
+            raise ValueError(f"navigation filter: non-finite observation {first_non_finite(obs)}")
         return obs, state
 
     def update(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Filtered (N, 9) estimates [m, m/s, m/s²] and the new state, from observations (N, 19) and the state."""
         obs, state = self.check_input(obs, state)
-        # the fix's velocity is the INERTIAL difference in station axes; CW's state is the velocity in the rotating
-        # station frame, ρ̇ = Δv − ω × ρ (at 40 km along-track the two differ by 3 m/s)
-        y = rotating_velocity(fix_deviation(obs, self.pos_scale_m), OMEGA_STATION)
-        mass = mass_from_obs(obs, self.mass0_kg)
-        fresh = state[:, self.C_INIT] == 0.0
-        fixes = np.where(fresh, 0.0, state[:, self.C_FIXES])  # fixes filtered before this one in the episode
-        if self.zoh_exact:
-            u = obs[:, OBS_PREV_ACTION] * (self.thrust_n / mass)[:, None]
-            z = state[:, :9] @ self.phi.T + (u + self.natural_accel(obs)) @ self.gam.T
-        else:
-            z = state[:, :9] @ self.phi.T + self.natural_accel(obs) @ self.gam.T
-            z[:, :6] += self.thrust_response(obs, fixes, mass)
-        z = z + (y - z[:, :6]) @ self.gain.T
-        z[fresh] = 0.0
-        z[fresh, :6] = y[fresh]
-        new_state = np.concatenate([z, np.ones((obs.shape[0], 1)), fixes[:, None] + 1.0], axis=1)
+        n = obs.shape[0]
+        z, new_state = np.empty((n, 9)), np.empty((n, self.STATE_DIM))
+        nat = self._natural
+        # compiled (agents/policies/_nav_nb.nav_update_nb), per row: the fix's velocity is the INERTIAL difference
+        # in station axes, CW's state the velocity in the rotating station frame, ρ̇ = Δv − ω × ρ (at 40 km
+        # along-track the two differ by 3 m/s); z⁻ = Φ z + Γ a_nat + the thrust response (zoh_exact: Φ z +
+        # Γ (u + a_nat), the arithmetic of the RL agents' filter); z⁺ = z⁻ + L (y − H z⁻); fresh rows start at y
+        thrust_n, dt_s, action_on, pulse_min_s, span_end_s, throttle, inertial, gamma_full, arc_coefs, meta, \
+            values, r_itrf = self._thrust_args()
+        bad = _nav_nb.nav_update_nb(
+            obs, state, self.phi, self.gam, self.gain, gamma_full, arc_coefs,
+            _NO_TIDES if nat is None else nat.tide_table, self.pos_scale_m, VEL_SCALE_MPS, OMEGA_STATION,
+            self.mass0_kg, thrust_n, dt_s, 0.0 if nat is None else nat.radial,
+            0.0 if nat is None else nat.srp_per_mass, OBS_SUN.start, self.r0 if nat is None else nat.r0_m,
+            action_on, pulse_min_s, span_end_s, bool(self.zoh_exact), throttle, inertial, nat is not None, meta,
+            values, r_itrf, z, new_state)
+        if bad != _nav_nb.OK:
+            self._raise_step_time(state[bad, self.C_FIXES])
         return z, new_state
 
 
@@ -374,15 +394,17 @@ class NavFilteredPolicy(Policy):
 
     def filtered_observation(self, obs: np.ndarray, z: np.ndarray) -> np.ndarray:
         """The env-format observation (N, 19) float64 of the filtered states z (N, ≥6) and the raw obs (N, 19)."""
-        out = np.array(obs, dtype=float)
-        p_raw = obs[:, OBS_FIX_DR] * self.pos_scale_m
-        out[:, OBS_FIX_DR] = z[:, 0:3] / self.pos_scale_m
-        out[:, OBS_FIX_DV] = inertial_velocity_difference(z) / self.vel_scale_mps
-        # the env's longitude/latitude errors come from the fix's ITRF position; move them by the filter's correction
-        lon_f, lat_f = _lon_lat_rad(z[:, 0:3], self.station_radius_m)
-        lon_r, lat_r = _lon_lat_rad(p_raw, self.station_radius_m)
-        out[:, OBS_LON_ERR] += (lon_f - lon_r) / self.lon_hw_rad
-        out[:, OBS_LAT_ERR] += (lat_f - lat_r) / self.lat_hw_rad
+        obs = np.ascontiguousarray(obs, dtype=float)
+        z = np.ascontiguousarray(z, dtype=float)
+        if obs.ndim != 2 or obs.shape[1] != OBS_DIM or z.ndim != 2 or z.shape[0] != obs.shape[0] or z.shape[1] < 6:
+            raise ValueError(f"filtered_observation: needs observations (N, {OBS_DIM}) and states (N, >=6), got "
+                             f"{obs.shape} and {z.shape}")
+        out = np.empty(obs.shape)
+        # compiled (_nav_nb.filtered_observation_nb): the filtered position, the inertial velocity difference
+        # Δv = ρ̇ + ω × ρ, and the env's longitude/latitude errors (from the fix's ITRF position) moved by the
+        # filter's correction: atan2 of the filtered minus that of the raw station-RSW position (_lon_lat_rad)
+        _nav_nb.filtered_observation_nb(obs, z, self.pos_scale_m, self.vel_scale_mps, OMEGA_STATION,
+                                        self.station_radius_m, self.lon_hw_rad, self.lat_hw_rad, out)
         return out
 
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -27,7 +27,7 @@ results): the station's angular rate, and the mean Sun/Moon GM and distances of 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -36,6 +36,8 @@ import scipy.linalg as sla
 from geosk_env.dynamics.constants import GM_EARTH_EGM96, R_EARTH_EGM96, SRP_P_REF
 from geosk_env.dynamics.stm import j2_from_field
 from geosk_env.observe import OBS_MOON, OBS_SUN
+
+from ._nav_nb import station_accel_nb
 
 J2_EGM96 = j2_from_field()  # 1.0826267e-3 = −√5·C̄₂₀ (C̄₂₀ = −0.484165371736e-3, EGM96; Lemoine et al. 1998)
 # Angular rate of the station point seen in EME2000: 2π / mean sidereal day (86 164.0905 s, Astronomical Almanac),
@@ -191,6 +193,12 @@ class StationAccel:
     radial: float
     tides: tuple[tuple[float, float, slice], ...]  # (GM, mean distance, observation slice)
     srp_per_mass: float = 0.0                      # P·C_r·A/m [m/s²]
+    # the tides as the compiled kernel takes them: (K, 3) rows (GM, mean distance, first observation column)
+    tide_table: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        table = np.array([(gm, dist, sl.start) for gm, dist, sl in self.tides], dtype=float).reshape(-1, 3)
+        object.__setattr__(self, "tide_table", table)
 
     @classmethod
     def build(cls, force_model, r0_m: float, omega: float = OMEGA_STATION, j2: float = J2_EGM96,
@@ -208,12 +216,11 @@ class StationAccel:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """The acceleration (N, 3) [m/s², station RSW] for observations (N, 19) (their Sun/Moon directions)."""
-        a = np.zeros((obs.shape[0], 3))
-        a[:, 0] = self.radial
-        for gm, dist, sl in self.tides:
-            a += tidal_accel_rsw(obs[:, sl], gm, dist, self.r0_m)
-        if self.srp_per_mass:
-            a -= self.srp_per_mass * obs[:, OBS_SUN]  # pushes away from the Sun
+        # compiled (agents/policies/_nav_nb.py): radial, + tidal_accel_rsw of each body, − SRP along the Sun
+        # direction, the NumPy formulas row by row (tests/test_nav_compiled.py checks them against each other)
+        obs = np.ascontiguousarray(obs, dtype=float)
+        a = np.empty((obs.shape[0], 3))
+        station_accel_nb(obs, self.radial, self.tide_table, self.srp_per_mass, OBS_SUN.start, self.r0_m, a)
         return a
 
 
