@@ -38,6 +38,13 @@ the env's own format (obs[OBS_FIX_DR] the filtered position, obs[OBS_FIX_DV] the
 difference in station RSW axes — the filter's state is the rotating-frame velocity, ρ̇ = Δv − ω × ρ —,
 obs[OBS_LON_ERR], obs[OBS_LAT_ERR] the fix's longitude and latitude errors moved by the filter's position
 correction; every other entry as the env gave it), so that a baseline runs behind the filter unchanged (``evaluate.py --policy tpm-case2b+nav``).
+
+Speed: the per-step arithmetic of :meth:`NavFilter.update`, :meth:`NavFilter.thrust_response`,
+:meth:`NavFilteredPolicy.filtered_observation` (and of ``relmotion.StationAccel``) is compiled
+(:mod:`agents.policies._nav_nb`, numba, cached on disk): ~10 µs a step on one row against 0.1–0.2 ms for the NumPy
+formulas it replaced (``python benchmarks/bench_nav.py``). The classes here keep the validation, the error messages
+and the constant matrices; tests/test_nav_compiled.py holds the NumPy formulas and checks the two agree in every
+mode to rounding.
 """
 from __future__ import annotations
 
