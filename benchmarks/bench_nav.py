@@ -3,6 +3,7 @@
 
     GEOSK_NUM_THREADS=1 OMP_NUM_THREADS=1 python benchmarks/bench_nav.py            # N = 1 and 16, both modes
     python benchmarks/bench_nav.py --steps 5000 --rows 1,4,16
+    python benchmarks/bench_nav.py --policy lqr+nav,tpm-case2b+nav,ppo --days 20    # whole episodes, A/B
 
 For each action mode the evaluated policies use (throttle/RSW: ``lqr+nav``, the RL agents' filter; pulse/EME2000:
 ``tpm-case2b+nav``, ``mpc``) and each batch size N, it runs the filter over ``--steps`` steps of recorded GPS-noisy
@@ -11,6 +12,11 @@ step (``time.process_time``, best of ``--repeat``) of the compiled path (agents/
 nav.py) and of the NumPy reference — the pre-compiled implementation, imported from tests/test_nav_compiled.py
 (``NumpyNav``, ``filtered_observation_numpy``) — and their ratio. Runs in this process after a warm-up that
 loads or compiles the kernels.
+
+``--policy``: whole episodes of the ``test-143e-2027`` scenario (``--days``, seed 0) of each registry policy, in
+one process, alternating the compiled filter and the NumPy reference patched into the same policy object
+(``NavFilter.update``, and ``filtered_observation`` of a ``+nav`` wrapper); CPU time per episode, best of
+``--repeat`` after a warm-up pair, and the time saved per step. The machine's other load moves both alike.
 """
 from __future__ import annotations
 
@@ -33,8 +39,12 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--rows", default="1,16", help="batch sizes N, comma-separated")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--policy", default="", help="registry policies for the whole-episode A/B (comma-separated)")
+    ap.add_argument("--days", type=float, default=20.0)
     a = ap.parse_args(argv)
     warnings.simplefilter("ignore")
+    if a.policy:
+        return episodes_ab([x for x in a.policy.split(",") if x], a.days, a.repeat)
     import numpy as np
 
     from agents.policies.nav import NavFilter, NavFilteredPolicy
@@ -79,6 +89,53 @@ def main(argv=None) -> int:
             print(f"{mode + '/' + frame:18s} {n:3d} {per['compiled']:17.1f} {per['numpy']:14.1f} "
                   f"{per['numpy'] / per['compiled']:6.1f}")
     print("(each step also builds the (N, 19) observation batch with np.repeat, ~1 us, in both columns)")
+    return 0
+
+
+def episodes_ab(names: list[str], days: float, repeat: int) -> int:
+    import types
+
+    import torch
+
+    from agents.benchmark.episodes import run_episode
+    from agents.benchmark.registry import make_policy
+    from agents.benchmark.suites import load_scenario
+    from agents.policies.nav import NavFilteredPolicy
+    from test_nav_compiled import NumpyNav, filtered_observation_numpy
+
+    torch.set_num_threads(1)
+    cfg = load_scenario("test-143e-2027").evaluation_config().with_overrides(episode_days=days)
+    steps = days * 86400.0 / cfg.control_interval_s
+    print(f"{'policy':16s} {'compiled s':>10s} {'numpy s':>8s} {'compiled ms/step':>16s} {'numpy ms/step':>13s} "
+          f"{'saved ms/step':>13s}")
+    for name in names:
+        pol, c = make_policy(name, cfg)
+        p = pol  # the NavFilteredPolicy or the RL policy holding the filter
+        while not isinstance(p, NavFilteredPolicy) and not hasattr(p, "pipeline"):
+            p = p.policy
+        f = p.filter if isinstance(p, NavFilteredPolicy) else p.pipeline.filter
+        compiled_update, ref = f.update, NumpyNav(f)
+
+        def use(numpy: bool) -> None:
+            f.update = ref.update if numpy else compiled_update
+            if isinstance(p, NavFilteredPolicy):
+                if numpy:
+                    p.filtered_observation = types.MethodType(filtered_observation_numpy, p)
+                else:
+                    p.__dict__.pop("filtered_observation", None)
+
+        best = {False: float("inf"), True: float("inf")}
+        for r in range(repeat + 1):  # round 0: warm-up
+            for numpy in (False, True):
+                use(numpy)
+                t0 = time.process_time()
+                run_episode(pol, c, 0, name=name)
+                if r:
+                    best[numpy] = min(best[numpy], time.process_time() - t0)
+        use(False)
+        ms = {k: v / steps * 1e3 for k, v in best.items()}
+        print(f"{name:16s} {best[False]:10.3f} {best[True]:8.3f} {ms[False]:16.3f} {ms[True]:13.3f} "
+              f"{ms[True] - ms[False]:13.3f}")
     return 0
 
 
