@@ -310,3 +310,8 @@ def test_out_of_span_step_time_and_non_contiguous_input():
     w = NavFilteredPolicy(_Hold(cfg), cfg)
     with pytest.raises(ValueError, match=r"filtered_observation: needs observations \(N, 19\) and states"):
         w.filtered_observation(obs, z[:1])
+    # the kernels read their columns unchecked: the Python side checks the shapes
+    with pytest.raises(ValueError, match=r"thrust_response: needs .*got \(2, 19\), \(2,\) and \(1,\)"):
+        f.thrust_response(obs, st[:, f.C_FIXES], np.full(1, f.mass0_kg))
+    with pytest.raises(ValueError, match=r"StationAccel: observations must have shape \(N, >= 14\), got \(2, 12\)"):
+        f._natural(obs[:, :12])

@@ -280,6 +280,9 @@ class NavFilter:
         obs = np.ascontiguousarray(obs, dtype=float)
         fixes = np.ascontiguousarray(np.asarray(fixes, dtype=float).reshape(-1))
         mass_kg = np.ascontiguousarray(np.asarray(mass_kg, dtype=float).reshape(-1))
+        if obs.ndim != 2 or obs.shape[1] != OBS_DIM or fixes.shape != (obs.shape[0],) or fixes.shape != mass_kg.shape:
+            raise ValueError(f"thrust_response: needs observations (N, {OBS_DIM}), fixes (N,) and masses (N,), got "
+                             f"{obs.shape}, {fixes.shape} and {mass_kg.shape}")
         dz = np.empty((obs.shape[0], 6))
         bad = _nav_nb.thrust_response_nb(obs, fixes, mass_kg, *self._thrust_args(), dz)
         if bad != _nav_nb.OK:

@@ -219,6 +219,8 @@ class StationAccel:
         # compiled (agents/policies/_nav_nb.py): radial, + tidal_accel_rsw of each body, − SRP along the Sun
         # direction, the NumPy formulas row by row (tests/test_nav_compiled.py checks them against each other)
         obs = np.ascontiguousarray(obs, dtype=float)
+        if obs.ndim != 2 or obs.shape[1] < OBS_MOON.stop:  # the kernel reads the Sun/Moon columns unchecked
+            raise ValueError(f"StationAccel: observations must have shape (N, >= {OBS_MOON.stop}), got {obs.shape}")
         a = np.empty((obs.shape[0], 3))
         station_accel_nb(obs, self.radial, self.tide_table, self.srp_per_mass, OBS_SUN.start, self.r0_m, a)
         return a
