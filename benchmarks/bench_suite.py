@@ -1,7 +1,7 @@
 """CPU cost of ``evaluate.py --suite``: process CPU time of one policy-year per default policy on one scenario,
 the per-scenario overhead (ideal ΔV, report), and the extrapolated wall time of a whole suite on N cores.
 
-    python benchmarks/bench_suite.py                                  # test-143e-2027, every default policy, seed 0
+    python benchmarks/bench_suite.py                                  # test-143e-2027, the suite's policy set, seed 0
     python benchmarks/bench_suite.py --scenario test-75e-2029 --policy lqr,mpc --days 60
 
 CPU time (time.process_time, one thread: OMP/MKL threads set to 1 as in the evaluation workers) does not depend on
@@ -24,7 +24,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--scenario", default="test-143e-2027")
     p.add_argument("--suite", default="test", help="the suite to extrapolate to")
-    p.add_argument("--policy", default=None, help="comma-separated (default: evaluate.py's default set)")
+    p.add_argument("--policy", default=None, help="comma-separated (default: what evaluate.py --suite runs)")
     p.add_argument("--days", type=float, default=None, help="episode length (default: the scenario's)")
     p.add_argument("--seeds", type=int, default=3, help="seeds per policy in the extrapolation")
     p.add_argument("--cores", type=int, default=2)
@@ -33,7 +33,7 @@ def main() -> int:
     import torch
 
     torch.set_num_threads(1)
-    from agents.benchmark.cli import default_policies
+    from agents.benchmark.cli import default_suite_policies
     from agents.benchmark.episodes import run_episode
     from agents.benchmark.registry import make_policy
     from agents.benchmark.suites import load_scenario, load_suite
@@ -44,7 +44,7 @@ def main() -> int:
     if a.days:
         cfg = cfg.with_overrides(episode_days=a.days)
     years = cfg.episode_days / 365.0
-    names = a.policy.split(",") if a.policy else default_policies()
+    names = a.policy.split(",") if a.policy else default_suite_policies()
     cpu = {}
     for n in names:
         pol, c = make_policy(n, cfg)
