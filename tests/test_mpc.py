@@ -51,9 +51,10 @@ def test_constraints_hold_in_the_model_when_feasible():
     dv, info = planner.solve(lon, lat, None, 0.03)
     assert info["slack_m"] < 1.0
     d = np.zeros(6)
-    for k in range(n):  # replay the plan through the (unscaled) CW model
+    for k in range(n):  # replay the plan through the planner's scaled CW model (positions in pos_unit, Δv in mm/s)
         d = planner.ad @ d + planner.bv @ (dv[k] / 1e-3)
-        assert abs(lon[k] + d[1]) <= lim + 1.0 and abs(lat[k] + d[2]) <= lim + 1.0
+        pos = d[:3] * planner.pos_unit
+        assert abs(lon[k] + pos[1]) <= lim + 1.0 and abs(lat[k] + pos[2]) <= lim + 1.0
 
 
 def test_infeasible_step_uses_slack_and_returns_finite_thrust():

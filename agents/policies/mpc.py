@@ -103,10 +103,13 @@ from .base import Policy, absolute_state, station_states
 from .relmotion import OMEGA_STATION, cw_matrices, discretize_zoh
 
 DAY_S = 86400.0
-# Scaling of the conic program (Clarabel also equilibrates): Δv in mm/s, positions in m, velocities in mm/s, so
-# that the entries of A and of the solution are O(1)..O(1e4).
+# Scaling of the conic program (Clarabel also equilibrates): Δv in mm/s, positions in km, velocities in mm/s, so
+# that the entries of A and of the solution are O(1)..O(10) (the error targets ~34 km, Δv ≤ 30 mm/s per interval).
+# Positions in km rather than m: 12.8–14.1 interior-point iterations instead of 16.5–17.0 on the same problems, and
+# an accurate enough linear solve without iterative refinement (benchmarks/bench_mpc.py).
 DV_UNIT = 1.0e-3   # m/s per decision unit
 VEL_UNIT = 1.0e-3  # m/s per state velocity unit
+POS_UNIT = 1.0e3   # m per state position unit
 
 
 @dataclass(frozen=True)
@@ -123,6 +126,7 @@ class MPCConfig(ConfigIO):
     planning_atol_m: float = 1.0e-2
     solver_max_iter: int = 100
     solver_tol: float = 1.0e-7       # Clarabel tol_gap_abs/rel and tol_feas
+    solver_refine_max_iter: int = 0  # Clarabel iterative refinement steps per KKT solve (0: off; retry with 10)
 
     CONFIG_NAME = "MPC config"
 
@@ -135,10 +139,10 @@ class MPCConfig(ConfigIO):
         if self.target_fraction > 1.0:
             raise ValueError(f"MPC target_fraction must be in (0, 1] (a fraction of the window), got "
                              f"{self.target_fraction}")
-        for name in ("solver_max_iter",):
+        for name, lo in (("solver_max_iter", 1), ("solver_refine_max_iter", 0)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"MPC {name} must be an integer >= 1, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                raise ValueError(f"MPC {name} must be an integer >= {lo}, got {v!r}")
             s(self, name, int(v))
         fm = self.planning_force_model
         if isinstance(fm, str):
@@ -159,7 +163,8 @@ class ConvexPlanner:
     """
 
     def __init__(self, n_steps: int, dt_s: float, lon_max_m: float, lat_max_m: float, rad_max_m: float | None,
-                 slack_weight: float, max_iter: int = 100, tol: float = 1e-7):
+                 slack_weight: float, max_iter: int = 100, tol: float = 1e-7, refine_max_iter: int = 0,
+                 pos_unit: float = POS_UNIT):
         import clarabel
 
         self.n, self.dt_s = n, dt = int(n_steps), float(dt_s)
@@ -167,7 +172,8 @@ class ConvexPlanner:
         a_c, b_c = cw_matrices(OMEGA_STATION)
         ad, bd = discretize_zoh(a_c, b_c, dt)
         # scaled: δ = (pos [m], vel [VEL_UNIT]); input Δv [DV_UNIT] = u·dt  →  B_scaled = S⁻¹ bd / dt · DV_UNIT
-        sc = np.array([1.0] * 3 + [VEL_UNIT] * 3)
+        self.pos_unit = pu = float(pos_unit)
+        sc = np.array([pu] * 3 + [VEL_UNIT] * 3)
         self.ad = ad * sc[None, :] / sc[:, None]
         self.bv = bd / dt * DV_UNIT / sc[:, None]
         n = self.n
@@ -233,7 +239,7 @@ class ConvexPlanner:
         self.A.sort_indices()
         q = np.zeros(nx)
         q[self.i_tau:self.i_tau + n] = 1.0
-        q[self.i_s:self.i_s + nw * n] = float(slack_weight)
+        q[self.i_s:self.i_s + nw * n] = float(slack_weight) * pu
         self.q = q
         self.P = sp.csc_matrix((nx, nx))
         self.b = np.zeros(r)
@@ -243,9 +249,16 @@ class ConvexPlanner:
         st.max_iter = int(max_iter)
         st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = float(tol)
         st.presolve_enable = False  # keep the row layout fixed, so that update(b=...) is allowed
+        # iterative refinement of each KKT solve: 0 (off) halves the time per iteration; with positions in km the
+        # plans stay within 1e-5 m/s of a 1e-10-tolerance solve. A solve that does not end Solved/AlmostSolved is
+        # repeated once with Clarabel's default refinement (10 steps) before it counts as a failure.
+        st.iterative_refinement_enable = int(refine_max_iter) > 0
+        st.iterative_refinement_max_iter = max(1, int(refine_max_iter))
         self._settings = st
         self._clarabel = clarabel
-        self.solver = clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, st)
+        self.solver = self._new_solver(careful=False)
+        self._careful = None  # the retry solver (default refinement), built on the first retry
+        self.retries = 0
         self.last_info: dict[str, Any] = {}
 
     def set_rhs(self, free_m: list[np.ndarray], dv_max_mps: float) -> None:
@@ -258,26 +271,58 @@ class ConvexPlanner:
             blk = np.empty(2 * n)
             blk[0::2] = lim - f   # +(f + δ) − s ≤ lim
             blk[1::2] = lim + f   # −(f + δ) − s ≤ lim
-            b[r:r + 2 * n] = blk
+            b[r:r + 2 * n] = blk / self.pos_unit
             r += 2 * n
+
+    def _new_solver(self, careful: bool):
+        st = self._settings
+        if careful:  # the same tolerances, Clarabel's default iterative refinement
+            st = self._clarabel.DefaultSettings()
+            for k in ("verbose", "max_iter", "tol_gap_abs", "tol_gap_rel", "tol_feas", "presolve_enable"):
+                setattr(st, k, getattr(self._settings, k))
+        return self._clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, st)
+
+    def _solve_with(self, careful: bool):
+        """(solution or None, error string or None): one Clarabel solve of the current right side b."""
+        try:
+            solver = self.solver if not careful else self._careful
+            if solver is not None and solver.is_data_update_allowed():
+                solver.update(b=self.b)
+            else:  # first retry, or a Clarabel build without in-place updates: (re)build, same result
+                solver = self._new_solver(careful)
+                if careful:
+                    self._careful = solver
+                else:
+                    self.solver = solver
+            return solver.solve(), None
+        except Exception as exc:  # noqa: BLE001 — a solver failure must never end an episode
+            return None, f"exception: {exc}"
+
+    def _ok(self, sol) -> bool:
+        if sol is None or str(sol.status) not in ("Solved", "AlmostSolved"):
+            return False
+        x = np.asarray(sol.x, dtype=float)
+        return x.shape == (self.nx,) and bool(np.all(np.isfinite(x)))
 
     def solve(self, lon_free_m, lat_free_m, rad_free_m, dv_max_mps: float):
         free = [lon_free_m, lat_free_m] + ([rad_free_m] if self.rad_max_m is not None else [])
         self.set_rhs(free, dv_max_mps)
-        try:
-            if self.solver.is_data_update_allowed():
-                self.solver.update(b=self.b)
-            else:  # (a Clarabel build without in-place updates) rebuild: same result, slower
-                self.solver = self._clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, self._settings)
-            sol = self.solver.solve()
-        except Exception as exc:  # noqa: BLE001 — a solver failure must never end an episode
-            self.last_info = {"status": f"exception: {exc}", "iterations": 0}
+        sol, err = self._solve_with(careful=False)
+        iters = 0 if sol is None else int(sol.iterations)
+        retried = False
+        if not self._ok(sol) and not self._settings.iterative_refinement_enable:
+            self.retries += 1
+            retried = True
+            sol, err = self._solve_with(careful=True)
+            iters += 0 if sol is None else int(sol.iterations)
+        if sol is None:
+            self.last_info = {"status": err, "iterations": iters, "retried": retried}
             return None, self.last_info
         status = str(sol.status)
         x = np.asarray(sol.x, dtype=float)
         n = self.n
-        info = {"status": status, "iterations": int(sol.iterations), "solve_time_s": float(sol.solve_time)}
-        if status not in ("Solved", "AlmostSolved") or x.shape != (self.nx,) or not np.all(np.isfinite(x)):
+        info = {"status": status, "iterations": iters, "solve_time_s": float(sol.solve_time), "retried": retried}
+        if not self._ok(sol):
             self.last_info = info
             return None, info
         dv = x[self.i_v:self.i_v + 3 * n].reshape(n, 3) * DV_UNIT
@@ -287,7 +332,7 @@ class ConvexPlanner:
         if over.any():
             dv[over] *= (dv_max_mps / nrm[over])[:, None]
         info["dv_mps"] = float(np.sum(np.linalg.norm(dv, axis=1)))
-        info["slack_m"] = float(np.sum(x[self.i_s:self.i_s + self.nw * n]))
+        info["slack_m"] = float(np.sum(x[self.i_s:self.i_s + self.nw * n])) * self.pos_unit
         self.last_info = info
         return dv, info
 
@@ -342,7 +387,8 @@ class MPCPolicy(Policy):
         self.station = StationPoint(c.station_lon_deg, c.station_lat_deg, c.station_radius_m)
         self._r_itrf = np.ascontiguousarray(self.station.r_itrf_m)
         self.planner = ConvexPlanner(self.n_horizon, self.dt_s, r0 * math.radians(lon_t), r0 * math.radians(lat_t),
-                                     rad_max, cfg.slack_weight, cfg.solver_max_iter, cfg.solver_tol)
+                                     rad_max, cfg.slack_weight, cfg.solver_max_iter, cfg.solver_tol,
+                                     cfg.solver_refine_max_iter)
         self.plans: list[dict[str, Any]] = []
         self.solver_failures = 0
 
