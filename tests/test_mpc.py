@@ -148,3 +148,133 @@ def test_nav_suffix_refused_where_it_has_no_meaning(name):
     assert name not in baseline_names()
     with pytest.raises(ValueError, match="takes no '\\+nav' suffix"):
         nav_baseline(name)
+
+
+def _reference_plan(n, dt, lim_m, slack, lon, lat, dv_max):
+    """The original sparse formulation, built here independently of ConvexPlanner: Δv in mm/s, positions in m,
+    velocities in mm/s, Clarabel at its default tolerances (1e-8) and iterative refinement. Returns (dv (n, 3)
+    [m/s], objective [mm/s]: Σ‖Δv_k‖ + ρ·Σ s, total slack [m])."""
+    import clarabel
+    import scipy.sparse as sp
+    from agents.policies.relmotion import OMEGA_STATION, cw_matrices, discretize_zoh
+
+    ad, bd = discretize_zoh(*cw_matrices(OMEGA_STATION), dt)
+    sc = np.array([1.0] * 3 + [1e-3] * 3)
+    ad, bv = ad * sc[None, :] / sc[:, None], bd / dt * 1e-3 / sc[:, None]
+    # x = (Δv (3n), τ (n), δ (6n), s_lon (n), s_lat (n))
+    iv, it, idd, isl = 0, 3 * n, 4 * n, 10 * n
+    nx = 12 * n
+    eye_n = sp.identity(n, format="csr")
+    shift = sp.eye(n, k=-1, format="csr")
+    dyn = sp.hstack([-sp.kron(eye_n, bv), sp.csr_matrix((6 * n, n)),
+                     sp.kron(eye_n, sp.identity(6)) - sp.kron(shift, ad), sp.csr_matrix((6 * n, 2 * n))])
+    tau = sp.hstack([sp.csr_matrix((n, it)), eye_n, sp.csr_matrix((n, nx - it - n))])
+    win, rhs = [], []
+    for a_i, (comp, f) in enumerate(((1, lon), (2, lat))):
+        pick = sp.csr_matrix((np.ones(n), (np.arange(n), 6 * np.arange(n) + comp)), shape=(n, 6 * n))
+        sl = sp.csr_matrix((np.ones(n), (np.arange(n), isl + a_i * n + np.arange(n))), shape=(n, nx))
+        pos = sp.hstack([sp.csr_matrix((n, idd)), pick, sp.csr_matrix((n, nx - idd - 6 * n))])
+        win += [pos - sl, -pos - sl]
+        rhs += [lim_m - f, lim_m + f]
+    sneg = sp.hstack([sp.csr_matrix((2 * n, isl)), -sp.identity(2 * n)])
+    soc = []
+    for k in range(n):
+        rows = sp.csr_matrix(([-1.0, -1.0, -1.0, -1.0], ([0, 1, 2, 3], [it + k, 3 * k, 3 * k + 1, 3 * k + 2])),
+                             shape=(4, nx))
+        soc.append(rows)
+    a = sp.vstack([dyn, tau] + win + [sneg] + soc).tocsc()
+    b = np.concatenate([np.zeros(6 * n), np.full(n, dv_max / 1e-3)] + rhs + [np.zeros(2 * n), np.zeros(4 * n)])
+    cones = [clarabel.ZeroConeT(6 * n), clarabel.NonnegativeConeT(n + 6 * n)] + [clarabel.SecondOrderConeT(4)] * n
+    q = np.zeros(nx)
+    q[it:it + n] = 1.0
+    q[isl:] = slack
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    sol = clarabel.DefaultSolver(sp.csc_matrix((nx, nx)), q, a, b, cones, st).solve()
+    assert str(sol.status) == "Solved", sol.status
+    x = np.asarray(sol.x)
+    return (x[:3 * n].reshape(n, 3) * 1e-3,
+            float(np.linalg.norm(x[:3 * n].reshape(n, 3), axis=1).sum() + slack * x[isl:].sum()), float(x[isl:].sum()))
+
+
+def _test_problems(pol, rng):
+    """(lon, lat) free errors [m]: random ones (sinusoidal latitude, drifting longitude) at 0.9–1.3×
+    the target (the constraints bind, little or no slack) and 2–3× (slack-bound), and real free motions of the full
+    force model from states inside the window (station state + RSW offsets: along-track within the target, radial
+    ~200 m, radial velocity ~0.5 m/s (eccentricity ~2e-4), cross-track velocity ~1.5 m/s (inclination ~0.03°))."""
+    from geosk_env.dynamics.station import rsw_basis
+
+    n, lim = pol.planner.n, pol.planner.lon_max_m
+    t = DT * np.arange(1, n + 1)
+    out = []
+    for amp in list(rng.uniform(0.9, 1.3, 16)) + list(rng.uniform(2.0, 3.0, 6)):
+        lat = amp * lim * np.sin(2.0 * math.pi * t / 86164.0 + rng.uniform(0, 2 * math.pi))
+        lon = rng.uniform(-0.5, 0.5) * lim + rng.uniform(-1.0, 1.0) * amp * lim * (t / t[-1]) ** 2
+        out.append((lon, lat))
+    for i in range(8):
+        ts = 3.0 * 3600.0 * i
+        st = pol.station_state(np.array([ts]))[0]
+        basis = rsw_basis(st[None, :3], st[None, 3:])[0]
+        dr = np.array([rng.normal(0.0, 200.0), rng.uniform(-0.8, 0.8) * lim, 0.0])
+        dvel = np.array([rng.normal(0.0, 0.5), -1.5 * 7.292e-5 * dr[0] + rng.normal(0.0, 0.01), rng.normal(0.0, 1.5)])
+        free = pol.free_errors(st + np.r_[basis.T @ dr, basis.T @ dvel], ts, 2000.0)
+        out.append((free[:, 1], free[:, 2]))
+    return out
+
+
+def test_fast_settings_match_the_original_formulation():
+    """The planner as configured (positions in km, no iterative refinement) against the original formulation (m,
+    Clarabel defaults, built above) on the same 30 problems (:func:`_test_problems`). Tolerances, with what was
+    measured (new planner | the original code at its 1e-7 tolerance, against the same reference):
+    * without slack (Σ s ≤ 1 m): objective within 1e-4 mm/s + 1e-6 relative (measured ≤ 3.5e-4 mm/s on 559 mm/s,
+      i.e. 3.5e-7 m/s | ≤ 3e-5 mm/s), every Δv_k within 5e-5 m/s (measured ≤ 1.3e-5 | ≤ 2.4e-5 m/s);
+    * slack-bound (targets out of reach; objective up to 1.3e7 mm/s-equivalent): objective within 1e-5 relative
+      (measured ≤ 4.7e-6 | ≤ 3.1e-5) and every Δv_k within 2e-3 m/s (measured ≤ 6.1e-4 | ≤ 1.4e-3 m/s: the
+      slack-bound optimum is flat)."""
+    cfg = evaluation_config(None, 2.0)
+    pol = MPCPolicy(cfg, REPO / "configs" / "mpc.yaml")
+    planner = pol.planner
+    n, lim = planner.n, planner.lon_max_m
+    assert planner.lat_max_m == lim and planner.pos_unit == 1e3 and not planner._settings.iterative_refinement_enable
+    dv_max = pol.thrust_n / 2000.0 * DT
+    worst = {False: [0.0, 0.0], True: [0.0, 0.0]}
+    n_slack = 0
+    for lon, lat in _test_problems(pol, np.random.default_rng(7)):
+        dv, info = planner.solve(lon, lat, None, dv_max)
+        assert dv is not None and info["status"] == "Solved" and not info["retried"], info
+        obj = np.linalg.norm(dv, axis=1).sum() / 1e-3 + pol.cfg.slack_weight * info["slack_m"]
+        dv_ref, obj_ref, slack_ref = _reference_plan(n, DT, lim, pol.cfg.slack_weight, lon, lat, dv_max)
+        needs_slack = slack_ref > 1.0  # [m] summed over the horizon
+        n_slack += needs_slack
+        w = worst[needs_slack]
+        w[0] = max(w[0], abs(obj - obj_ref) / (1e-5 * abs(obj_ref) if needs_slack else 1e-4 + 1e-6 * abs(obj_ref)))
+        w[1] = max(w[1], float(np.abs(dv - dv_ref).max()) / (2e-3 if needs_slack else 5e-5))
+    print(f"worst difference / tolerance (objective, Δv): no slack {worst[False]}, slack-bound ({n_slack}) {worst[True]}")
+    assert 3 <= n_slack <= 20  # both kinds are tested
+    assert max(worst[False] + worst[True]) <= 1.0, worst
+
+
+def test_failed_fast_solve_is_retried_with_refinement():
+    """A solve of the refinement-free solver that does not end Solved is repeated with Clarabel's default iterative
+    refinement: the same plan as the fast solver's (when it works), no failure counted."""
+    planner = _planner()
+    t = DT * np.arange(1, planner.n + 1)
+    lat = 30000.0 * 1.2 * np.sin(2.0 * math.pi * t / 86164.0)
+    lon = np.linspace(0.0, 36000.0, planner.n)
+    dv_fast, _ = planner.solve(lon, lat, None, 0.03)
+
+    class Failing:
+        def is_data_update_allowed(self):
+            return True
+
+        def update(self, b):
+            pass
+
+        def solve(self):
+            return type("Sol", (), dict(status="NumericalError", x=[np.nan], iterations=7, solve_time=0.0))()
+
+    planner.solver = Failing()
+    dv, info = planner.solve(lon, lat, None, 0.03)
+    assert info["retried"] and info["status"] == "Solved" and planner.retries == 1
+    assert info["iterations"] > 7  # both solves counted
+    assert np.abs(dv - dv_fast).max() <= 5e-5
