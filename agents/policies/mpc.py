@@ -45,6 +45,16 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
   factorisation is reused — an interior-point method has no warm start of the iterate). A failed solve (status not
   Solved / AlmostSolved, or a non-finite solution) keeps playing the rest of the previous plan, or zero thrust when
   none is left, and counts it in :attr:`MPCPolicy.solver_failures`.
+  Speed (issue 13; ``python benchmarks/bench_mpc.py``): the program is scaled so that its unknowns are O(1)–O(10)
+  (Δv and velocities in mm/s, positions in km) and Clarabel runs without iterative refinement
+  (``solver_refine_max_iter: 0``): 12.8–14.1 interior-point iterations per solve instead of 16.5–17.0 with
+  positions in metres, each about 40 % cheaper, 2.4× less CPU per solve, the executed plans within 6e-5 m/s and the
+  objective within 2e-4 mm/s of the metre/refinement formulation's. A solve that does not end Solved/AlmostSolved is
+  repeated once with the default refinement (:attr:`ConvexPlanner.retries`) before it counts as a failure.
+  Measured and not taken: tolerances 1e-6/1e-5 (−0.5/−1 iteration, plans 1e-4 m/s off), no equilibration (no
+  gain), the condensed form (δ eliminated, window rows dense in the Δv: 2.2× SLOWER per solve), the faer solver
+  (slower), looser free-motion tolerances (output every Δt bounds the step: rtol 1e-8 saves 13 % of the
+  propagation for 2.5 m of prediction error).
 
 Estimator: the policy plans from the observation it is given. The registry puts it behind the navigation filter
 (:class:`agents.nav.NavFilteredPolicy`: the raw GPS velocity noise, 0.05 m/s, propagated over a day, would put
@@ -298,31 +308,33 @@ class ConvexPlanner:
         except Exception as exc:  # noqa: BLE001 — a solver failure must never end an episode
             return None, f"exception: {exc}"
 
-    def _ok(self, sol) -> bool:
+    def _solution(self, sol) -> np.ndarray | None:
+        """The solution vector of a usable solve (status Solved/AlmostSolved, finite), else None."""
         if sol is None or str(sol.status) not in ("Solved", "AlmostSolved"):
-            return False
+            return None
         x = np.asarray(sol.x, dtype=float)
-        return x.shape == (self.nx,) and bool(np.all(np.isfinite(x)))
+        return x if x.shape == (self.nx,) and bool(np.all(np.isfinite(x))) else None
 
     def solve(self, lon_free_m, lat_free_m, rad_free_m, dv_max_mps: float):
         free = [lon_free_m, lat_free_m] + ([rad_free_m] if self.rad_max_m is not None else [])
         self.set_rhs(free, dv_max_mps)
         sol, err = self._solve_with(careful=False)
         iters = 0 if sol is None else int(sol.iterations)
+        x = self._solution(sol)
         retried = False
-        if not self._ok(sol) and not self._settings.iterative_refinement_enable:
+        if x is None and not self._settings.iterative_refinement_enable:
             self.retries += 1
             retried = True
             sol, err = self._solve_with(careful=True)
             iters += 0 if sol is None else int(sol.iterations)
+            x = self._solution(sol)
         if sol is None:
             self.last_info = {"status": err, "iterations": iters, "retried": retried}
             return None, self.last_info
-        status = str(sol.status)
-        x = np.asarray(sol.x, dtype=float)
         n = self.n
-        info = {"status": status, "iterations": iters, "solve_time_s": float(sol.solve_time), "retried": retried}
-        if not self._ok(sol):
+        info = {"status": str(sol.status), "iterations": iters, "solve_time_s": float(sol.solve_time),
+                "retried": retried}
+        if x is None:
             self.last_info = info
             return None, info
         dv = x[self.i_v:self.i_v + 3 * n].reshape(n, 3) * DV_UNIT
