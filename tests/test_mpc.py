@@ -278,3 +278,22 @@ def test_failed_fast_solve_is_retried_with_refinement():
     assert info["retried"] and info["status"] == "Solved" and planner.retries == 1
     assert info["iterations"] > 7  # both solves counted
     assert np.abs(dv - dv_fast).max() <= 5e-5
+
+
+def test_compiled_thrust_rotation_matches_the_numpy_one():
+    """station_to_satellite_rsw_nb against absolute_state + rsw_basis (the numpy path it replaces), 1e-13 m/s."""
+    from agents.policies.base import absolute_state
+    from agents.policies.mpc import station_to_satellite_rsw_nb
+    from geosk_env.dynamics.station import rsw_basis
+
+    pol = MPCPolicy(dict(episode_days=1.0), REPO / "configs" / "mpc.yaml")
+    rng = np.random.default_rng(3)
+    for k in range(20):
+        st = pol.station_state(np.array([1800.0 * k]))[0]
+        rel = np.r_[rng.normal(0.0, 3.0e4, 3), rng.normal(0.0, 2.0, 3)]
+        dv = rng.normal(0.0, 0.01, 3)
+        x, basis_station = absolute_state(st, rel)
+        ref = rsw_basis(x[:3], x[3:]) @ (basis_station.T @ dv)
+        out = np.empty(3)
+        station_to_satellite_rsw_nb(st, rel, dv, out)
+        assert np.abs(out - ref).max() <= 1e-13 and np.abs(out - dv).max() > 0.0  # the frames do differ

@@ -100,12 +100,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
 from geosk_env.config import GeoSKConfig, load_config
 from geosk_env.dynamics.checks import check_number
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel, Propagator
+from geosk_env.dynamics.rsw import rsw_rows_nb
 from geosk_env.dynamics.station import StationPoint, rsw_basis
 
 from ..config import ConfigIO
@@ -353,6 +355,27 @@ class ConvexPlanner:
 C_K, C_SINCE, C_INIT, C_PLAN = 0, 1, 2, 3
 
 
+@numba.njit(cache=True)
+def station_to_satellite_rsw_nb(x_station, rel, dv, out):
+    """``out`` (3,) = ``dv`` (3,) given in the station RSW frame of ``x_station`` (6,), in the satellite's own RSW
+    frame at the estimate station + ``rel`` (6,) [m, m/s, station RSW axes]: the arithmetic of
+    :func:`agents.policies.base.absolute_state` and ``rsw_basis`` in one compiled call (it runs at every thrusting
+    step; the numpy version cost ~10 % of the policy's time in small-array calls)."""
+    bs = np.empty((3, 3))
+    rsw_rows_nb(x_station[:3], x_station[3:], bs)
+    r = np.empty(3)
+    v = np.empty(3)
+    w = np.empty(3)
+    for i in range(3):  # EME2000 = basisᵀ · RSW
+        r[i] = x_station[i] + (bs[0, i] * rel[0] + bs[1, i] * rel[1] + bs[2, i] * rel[2])
+        v[i] = x_station[3 + i] + (bs[0, i] * rel[3] + bs[1, i] * rel[4] + bs[2, i] * rel[5])
+        w[i] = bs[0, i] * dv[0] + bs[1, i] * dv[1] + bs[2, i] * dv[2]
+    bsat = np.empty((3, 3))
+    rsw_rows_nb(r, v, bsat)
+    for i in range(3):
+        out[i] = bsat[i, 0] * w[0] + bsat[i, 1] * w[1] + bsat[i, 2] * w[2]
+
+
 class MPCPolicy(Policy):
     """Receding-horizon minimum-fuel MPC (module docstring) in throttle mode, station/satellite RSW thrust.
 
@@ -482,9 +505,9 @@ class MPCPolicy(Policy):
             dv_k = np.zeros(3) if j >= nk else st[C_PLAN + 3 * j:C_PLAN + 3 * j + 3]
             if np.any(dv_k != 0.0):
                 # station RSW → the satellite's own RSW (the env's thrust frame), at the current estimate
-                x, basis_station = self.state_eme2000(obs[b], t)
-                basis_sat = rsw_basis(x[:3], x[3:])
-                u_sat = basis_sat @ (basis_station.T @ dv_k)
+                u_sat = np.empty(3)
+                station_to_satellite_rsw_nb(self.station_state(t)[0], self.relative_state(obs[b:b + 1])[0],
+                                            np.ascontiguousarray(dv_k), u_sat)
                 actions[b] = u_sat / self.dt_s * float(mass[b]) / self.thrust_n
             st[C_SINCE] += 1.0
             st[C_K] += 1.0
