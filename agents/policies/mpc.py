@@ -48,9 +48,15 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
   Speed (issue 13; ``python benchmarks/bench_mpc.py``): the program is scaled so that its unknowns are O(1)–O(10)
   (Δv and velocities in mm/s, positions in km) and Clarabel runs without iterative refinement
   (``solver_refine_max_iter: 0``): 12.8–14.1 interior-point iterations per solve instead of 16.5–17.0 with
-  positions in metres, each about 40 % cheaper, 2.4× less CPU per solve, the executed plans within 6e-5 m/s and the
-  objective within 2e-4 mm/s of the metre/refinement formulation's. A solve that does not end Solved/AlmostSolved is
-  repeated once with the default refinement (:attr:`ConvexPlanner.retries`) before it counts as a failure.
+  positions in metres, each about 40 % cheaper: 2.1–2.5× less CPU per solve (4.2–4.7 ms against 8.9–11.6 ms on a
+  shared machine), the plans within 6e-5 m/s and the objective within 2e-4 mm/s of the metre/refinement
+  formulation's; over 30 days of the default and the val-115w-2026-eutelsat scenarios the ΔV moves by −1.1e-6 and
+  −1.5e-4 m/s (−0.0001 %, −0.005 %), the max errors by < 1e-7° (``bench_mpc.py --days 30 --closed-loop``); a
+  one-year run costs 27–34 s of CPU instead of 44–57 s (``bench_baselines.py --policy mpc``, 2026-12-20; ΔV 50.51
+  instead of 50.55 m/s/yr: the old code at solver_tol 1e-9 also gives 50.51, the year's sensitivity to solver
+  precision). A solve that does not end Solved/AlmostSolved is repeated once with the default refinement
+  (:attr:`ConvexPlanner.retries`) before it counts as a failure. The thrust rotation of every step is one compiled
+  call (:func:`station_to_satellite_rsw_nb`).
   Measured and not taken: tolerances 1e-6/1e-5 (−0.5/−1 iteration, plans 1e-4 m/s off), no equilibration (no
   gain), the condensed form (δ eliminated, window rows dense in the Δv: 2.2× SLOWER per solve), the faer solver
   (slower), looser free-motion tolerances (output every Δt bounds the step: rtol 1e-8 saves 13 % of the
@@ -63,12 +69,13 @@ station state at t = k·Δt after the config epoch, as the target point method d
 Measured over 30 days (default scenario, seed 0): 9.93 m/s/yr behind the filter, 14.88 on the raw fix.
 
 Parameters (``configs/mpc.yaml``) and why — one-year runs of the default scenario (143°E from 2024-03-21, Next-ETS,
-full model, GPS noise, seed 0; ΔV over the year / over days 30–365, the ideal of those days being 53.28 m/s/yr):
+full model, GPS noise, seed 0; ΔV over the year / over days 30–365, the ideal of those days being 53.28 m/s/yr;
+measured with the earlier solver settings: the default now gives 50.51 over the year, see Solver):
 
 ============================================  =====================  ==================================
 setting                                        ΔV [m/s/yr]            max |λ|, |φ| [deg]; time/yr
 ============================================  =====================  ==================================
-default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 27–30 s one core
+default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 27–34 s one core
 GPS noise off                                  50.11 / 53.71          0.0460, 0.0460
 error target ±0.025° − 0.004°                  53.16 / 55.56          0.0211, 0.0210
 error target ±0.1° − 0.004°                    47.16 / 51.15          0.0960, 0.0960
