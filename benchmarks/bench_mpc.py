@@ -124,7 +124,7 @@ def main(argv=None) -> int:
     cfg = pol.cfg
     args = (cur.n, cur.dt_s, cur.lon_max_m, cur.lat_max_m, cur.rad_max_m, cfg.slack_weight, cfg.solver_max_iter,
             cfg.solver_tol)
-    planners = {"old": ConvexPlanner(*args, refine_max_iter=10, pos_unit=1.0),
+    planners = {"old": ConvexPlanner(*args, refine_max_iter=10, pos_unit=1.0, position_only=False),
                 "new": ConvexPlanner(*args, refine_max_iter=cfg.solver_refine_max_iter)}
     times = {k: [] for k in planners}
     res = {}
@@ -149,7 +149,7 @@ def main(argv=None) -> int:
     print(f"old vs new plans: max |Δv_k| difference {ddv:.2e} m/s over the horizon, {ddv_first:.2e} m/s over the "
           f"{pol.replan_steps} intervals executed; max objective difference {dobj:.2e} mm/s")
     if a.closed_loop:
-        runs = {"old": closed_loop(a.scenario, a.days, dict(refine_max_iter=10, pos_unit=1.0)),
+        runs = {"old": closed_loop(a.scenario, a.days, dict(refine_max_iter=10, pos_unit=1.0, position_only=False)),
                 "new": closed_loop(a.scenario, a.days)}
         print(f"closed loop, {a.days:g} days, seed 0 (CPU s of the whole run: policy, filter and env):")
         for k, (dv, lon, lat, fails, cpu) in runs.items():

@@ -223,19 +223,20 @@ def _test_problems(pol, rng):
 
 
 def test_fast_settings_match_the_original_formulation():
-    """The planner as configured (positions in km, no iterative refinement) against the original formulation (m,
-    Clarabel defaults, built above) on the same 30 problems (:func:`_test_problems`). Tolerances, with what was
+    """The planner as configured (positions in km, velocities eliminated, no iterative refinement) against the
+    original formulation (m, full state, Clarabel defaults, built above) on the same 30 problems (:func:`_test_problems`). Tolerances, with what was
     measured (new planner | the original code at its 1e-7 tolerance, against the same reference):
-    * without slack (Σ s ≤ 1 m): objective within 1e-4 mm/s + 1e-6 relative (measured ≤ 3.5e-4 mm/s on 559 mm/s,
-      i.e. 3.5e-7 m/s | ≤ 3e-5 mm/s), every Δv_k within 5e-5 m/s (measured ≤ 1.3e-5 | ≤ 2.4e-5 m/s);
+    * without slack (Σ s ≤ 1 m): objective within 1e-4 mm/s + 1e-6 relative (measured ≤ 1.9e-4 mm/s, i.e.
+      1.9e-7 m/s | ≤ 3e-5 mm/s), every Δv_k within 5e-5 m/s (measured ≤ 1.2e-5 | ≤ 2.4e-5 m/s);
     * slack-bound (targets out of reach; objective up to 1.3e7 mm/s-equivalent): objective within 1e-5 relative
-      (measured ≤ 4.7e-6 | ≤ 3.1e-5) and every Δv_k within 2e-3 m/s (measured ≤ 6.1e-4 | ≤ 1.4e-3 m/s: the
+      (measured ≤ 5.1e-6 | ≤ 3.1e-5) and every Δv_k within 2e-3 m/s (measured ≤ 7.8e-4 | ≤ 1.4e-3 m/s: the
       slack-bound optimum is flat)."""
     cfg = evaluation_config(None, 2.0)
     pol = MPCPolicy(cfg, REPO / "configs" / "mpc.yaml")
     planner = pol.planner
     n, lim = planner.n, planner.lon_max_m
-    assert planner.lat_max_m == lim and planner.pos_unit == 1e3 and not planner._settings.iterative_refinement_enable
+    assert planner.lat_max_m == lim and planner.pos_unit == 1e3 and planner.position_only
+    assert not planner._settings.iterative_refinement_enable
     dv_max = pol.thrust_n / 2000.0 * DT
     worst = {False: [0.0, 0.0], True: [0.0, 0.0]}
     n_slack = 0

@@ -183,7 +183,7 @@ class ConvexPlanner:
 
     def __init__(self, n_steps: int, dt_s: float, lon_max_m: float, lat_max_m: float, rad_max_m: float | None,
                  slack_weight: float, max_iter: int = 100, tol: float = 1e-7, refine_max_iter: int = 0,
-                 pos_unit: float = POS_UNIT):
+                 pos_unit: float = POS_UNIT, position_only: bool = True):
         import clarabel
 
         self.n, self.dt_s = n, dt = int(n_steps), float(dt_s)
@@ -197,13 +197,15 @@ class ConvexPlanner:
         self.bv = bd / dt * DV_UNIT / sc[:, None]
         n = self.n
         nw = 3 if rad_max_m is not None else 2  # window axes: S, W (and R)
+        self.position_only = bool(position_only)
+        nd = 3 if self.position_only else 6  # unknowns per δ_{k+1}: positions only, or positions and velocities
         # variable layout
         self.i_v = 0                   # Δv_k (3N)
         self.i_tau = 3 * n             # τ_k ≥ ‖Δv_k‖ (N)
-        self.i_d = 4 * n               # δ_{k+1} (6N)
-        self.i_s = 10 * n              # slacks (nw·N)
-        nx = (10 + nw) * n
-        self.nx, self.nw = nx, nw
+        self.i_d = 4 * n               # δ_{k+1} (nd·N): positions first
+        self.i_s = (4 + nd) * n        # slacks (nw·N)
+        nx = (4 + nd + nw) * n
+        self.nx, self.nw, self.nd = nx, nw, nd
         rows, cols, vals = [], [], []
         b_parts, cones = [], []
         r = 0
@@ -211,20 +213,46 @@ class ConvexPlanner:
         def add(rr, cc, vv):
             rows.append(rr), cols.append(cc), vals.append(vv)
 
-        # 1) dynamics (zero cone): δ_{k+1} − A δ_k − B Δv_k = 0
-        for k in range(n):
-            for i in range(6):
-                add(r + i, self.i_d + 6 * k + i, 1.0)
-                if k > 0:
-                    for j in range(6):
-                        if self.ad[i, j] != 0.0:
-                            add(r + i, self.i_d + 6 * (k - 1) + j, -self.ad[i, j])
-                for j in range(3):
-                    if self.bv[i, j] != 0.0:
-                        add(r + i, self.i_v + 3 * k + j, -self.bv[i, j])
-            r += 6
-        b_parts.append(np.zeros(6 * n))
-        cones.append(clarabel.ZeroConeT(6 * n))
+        # 1) dynamics (zero cone)
+        if self.position_only:
+            # the velocities eliminated (exact): with A = [[Arr, Arv], [Avr, Avv]], B = [Br; Bv] and Arv invertible,
+            # v_k = Arv⁻¹ (p_{k+1} − Arr p_k − Br Δv_k), so that
+            #   p_1 = Br Δv_0,   p_{k+2} = M1 p_{k+1} + M0 p_k + Br Δv_{k+1} + U0 Δv_k
+            # with T = Arv Avv Arv⁻¹, M1 = Arr + T, M0 = Arv Avr − T Arr, U0 = Arv Bv − T Br (p_0 = v_0 = 0):
+            # 3N rows and unknowns instead of 6N, 18 % less time per solve (benchmarks/bench_mpc.py)
+            arr, arv, avr, avv = self.ad[:3, :3], self.ad[:3, 3:], self.ad[3:, :3], self.ad[3:, 3:]
+            br, bvv = self.bv[:3], self.bv[3:]
+            t_m = arv @ avv @ np.linalg.inv(arv)
+
+            def clean(m):  # rounding-level entries where the in-plane/cross-track blocks are decoupled → 0
+                return np.where(np.abs(m) > 1e-12 * np.abs(m).max(), m, 0.0)
+
+            m1, m0, u0, br = clean(arr + t_m), clean(arv @ avr - t_m @ arr), clean(arv @ bvv - t_m @ br), clean(br)
+            for k in range(n):  # rows of p_{k+1}
+                for i in range(3):
+                    add(r + i, self.i_d + 3 * k + i, 1.0)
+                    for j in range(3):
+                        for mat, col in ((br, self.i_v + 3 * k + j),
+                                         (m1, self.i_d + 3 * (k - 1) + j if k >= 1 else -1),
+                                         (u0, self.i_v + 3 * (k - 1) + j if k >= 1 else -1),
+                                         (m0, self.i_d + 3 * (k - 2) + j if k >= 2 else -1)):
+                            if col >= 0 and mat[i, j] != 0.0:
+                                add(r + i, col, -mat[i, j])
+                r += 3
+        else:  # the original form: δ_{k+1} − A δ_k − B Δv_k = 0 (kept for benchmarks/bench_mpc.py and the tests)
+            for k in range(n):
+                for i in range(6):
+                    add(r + i, self.i_d + 6 * k + i, 1.0)
+                    if k > 0:
+                        for j in range(6):
+                            if self.ad[i, j] != 0.0:
+                                add(r + i, self.i_d + 6 * (k - 1) + j, -self.ad[i, j])
+                    for j in range(3):
+                        if self.bv[i, j] != 0.0:
+                            add(r + i, self.i_v + 3 * k + j, -self.bv[i, j])
+                r += 6
+        b_parts.append(np.zeros(nd * n))
+        cones.append(clarabel.ZeroConeT(nd * n))
         # 2) nonnegative rows: τ_k ≤ dv_max; ±(free + δ_axis) − s ≤ max; s ≥ 0
         self.r_tau = r
         for k in range(n):
@@ -236,7 +264,7 @@ class ConvexPlanner:
         for a_i, (comp, _) in enumerate(axes):
             for k in range(n):
                 for sign in (1.0, -1.0):
-                    add(r, self.i_d + 6 * k + comp, sign)
+                    add(r, self.i_d + nd * k + comp, sign)
                     add(r, self.i_s + a_i * n + k, -1.0)
                     r += 1
         self.r_slack = r
