@@ -11,6 +11,6 @@ planning_rtol: 1.0e-10
 planning_atol_m: 1.0e-2
 solver_max_iter: 100
 solver_tol: 1.0e-7
-solver_refine_max_iter: 0    # Clarabel iterative refinement off (2x faster per solve; positions are scaled to km so
-                             # the plans stay within 1e-5 m/s of a 1e-10-tolerance solve: benchmarks/bench_mpc.py);
-                             # a solve that fails is retried once with Clarabel's default 10 steps
+solver_refine_max_iter: 0    # Clarabel iterative refinement off: ~40 % less per interior-point iteration; the program
+                             # is scaled (positions in km) so that the plans stay within 6e-5 m/s of the original
+                             # form's (benchmarks/bench_mpc.py); a solve that fails is retried once with the default 10

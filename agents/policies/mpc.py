@@ -45,20 +45,23 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
   factorisation is reused — an interior-point method has no warm start of the iterate). A failed solve (status not
   Solved / AlmostSolved, or a non-finite solution) keeps playing the rest of the previous plan, or zero thrust when
   none is left, and counts it in :attr:`MPCPolicy.solver_failures`.
-  Speed (issue 13; ``python benchmarks/bench_mpc.py``): the program is scaled so that its unknowns are O(1)–O(10)
-  (Δv and velocities in mm/s, positions in km) and Clarabel runs without iterative refinement
-  (``solver_refine_max_iter: 0``): 12.8–14.1 interior-point iterations per solve instead of 16.5–17.0 with
-  positions in metres, each about 40 % cheaper: 2.1–2.5× less CPU per solve (4.2–4.7 ms against 8.9–11.6 ms on a
-  shared machine), the plans within 6e-5 m/s and the objective within 2e-4 mm/s of the metre/refinement
-  formulation's; over 30 days of the default and the val-115w-2026-eutelsat scenarios the ΔV moves by −1.1e-6 and
-  −1.5e-4 m/s (−0.0001 %, −0.005 %), the max errors by < 1e-7° (``bench_mpc.py --days 30 --closed-loop``); a
-  one-year run costs 27–34 s of CPU instead of 44–57 s (``bench_baselines.py --policy mpc``, 2026-12-20; ΔV 50.51
-  instead of 50.55 m/s/yr: the old code at solver_tol 1e-9 also gives 50.51, the year's sensitivity to solver
-  precision). A solve that does not end Solved/AlmostSolved is repeated once with the default refinement
-  (:attr:`ConvexPlanner.retries`) before it counts as a failure. The thrust rotation of every step is one compiled
-  call (:func:`station_to_satellite_rsw_nb`).
+  Speed (issue 13; ``python benchmarks/bench_mpc.py``): (1) the program is scaled so that its unknowns are
+  O(1)–O(10) (Δv and velocities in mm/s, positions in km): 12.8–14.8 interior-point iterations per solve instead of
+  16.5–17.0 with positions in metres, and a linear solve accurate enough without Clarabel's iterative refinement
+  (``solver_refine_max_iter: 0``: each iteration ~40 % cheaper); (2) the velocities are eliminated from the
+  dynamics (exact, :class:`ConvexPlanner`, ``position_only``): 3N equality rows and unknowns instead of 6N, 18 %
+  less per solve. Together 2.8–3.1× less CPU per solve (2.6–2.7 ms against 7.4–8.5 ms), the plans within 6e-5 m/s
+  and the objective within 1e-4 mm/s of the original form's; over 30 days of the default and the
+  val-115w-2026-eutelsat scenarios the ΔV moves by −3.0e-6 and −1.7e-4 m/s (−0.0004 %, −0.005 %), the max errors by
+  < 1e-7° (``bench_mpc.py --days 30 --closed-loop [--scenario val-115w-2026-eutelsat]``). A one-year run of the
+  default scenario costs 21–22 s of CPU instead of 40–46 s (``bench_baselines.py --policy mpc``, 2026-12-20, the two
+  versions back to back); its ΔV is 50.51 instead of 50.55 m/s/yr, and the old code at solver_tol 1e-9 also gives
+  50.51: the year's sensitivity to solver precision, not a change of the controller. A solve that does not end
+  Solved/AlmostSolved is repeated once with the default refinement (:attr:`ConvexPlanner.retries`) before it
+  counts as a failure. The thrust rotation of every step is one compiled call
+  (:func:`station_to_satellite_rsw_nb`).
   Measured and not taken: tolerances 1e-6/1e-5 (−0.5/−1 iteration, plans 1e-4 m/s off), no equilibration (no
-  gain), the condensed form (δ eliminated, window rows dense in the Δv: 2.2× SLOWER per solve), the faer solver
+  gain), the condensed form (all of δ eliminated, window rows dense in the Δv: 2.2× SLOWER per solve), the faer solver
   (slower), looser free-motion tolerances (output every Δt bounds the step: rtol 1e-8 saves 13 % of the
   propagation for 2.5 m of prediction error).
 
@@ -75,7 +78,7 @@ measured with the earlier solver settings: the default now gives 50.51 over the 
 ============================================  =====================  ==================================
 setting                                        ΔV [m/s/yr]            max |λ|, |φ| [deg]; time/yr
 ============================================  =====================  ==================================
-default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 27–34 s one core
+default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 21–22 s one core
 GPS noise off                                  50.11 / 53.71          0.0460, 0.0460
 error target ±0.025° − 0.004°                  53.16 / 55.56          0.0211, 0.0210
 error target ±0.1° − 0.004°                    47.16 / 51.15          0.0960, 0.0960
@@ -179,6 +182,11 @@ class ConvexPlanner:
     ``solve(lon_free_m, lat_free_m, rad_free_m, dv_max_mps)``: free errors (N,) at the end of each interval, in
     metres (r₀·angle; radial in m, ignored without a radial target), and the per-interval Δv bound. Returns
     ``(dv (N, 3) [m/s, station RSW], info dict)``; ``dv`` is None when the solver failed.
+
+    ``pos_unit`` [m] (positions' unit inside the program), ``position_only`` (velocities eliminated from the
+    dynamics rows) and ``refine_max_iter`` (0: no iterative refinement, a failed solve retried with 10) only change
+    how the same program is solved; ``pos_unit=1, position_only=False, refine_max_iter=10`` is the original form
+    (benchmarks/bench_mpc.py's ``old``).
     """
 
     def __init__(self, n_steps: int, dt_s: float, lon_max_m: float, lat_max_m: float, rad_max_m: float | None,
