@@ -45,6 +45,25 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
   factorisation is reused — an interior-point method has no warm start of the iterate). A failed solve (status not
   Solved / AlmostSolved, or a non-finite solution) keeps playing the rest of the previous plan, or zero thrust when
   none is left, and counts it in :attr:`MPCPolicy.solver_failures`.
+  Speed (issue 13; ``python benchmarks/bench_mpc.py``): (1) the program is scaled so that its unknowns are
+  O(1)–O(10) (Δv and velocities in mm/s, positions in km): 12.8–14.8 interior-point iterations per solve instead of
+  16.5–17.0 with positions in metres, and a linear solve accurate enough without Clarabel's iterative refinement
+  (``solver_refine_max_iter: 0``: each iteration ~40 % cheaper); (2) the velocities are eliminated from the
+  dynamics (exact, :class:`ConvexPlanner`, ``position_only``): 3N equality rows and unknowns instead of 6N, 18 %
+  less per solve. Together 2.8–3.1× less CPU per solve (2.6–2.7 ms against 7.4–8.5 ms), the plans within 6e-5 m/s
+  and the objective within 1e-4 mm/s of the original form's; over 30 days of the default and the
+  val-115w-2026-eutelsat scenarios the ΔV moves by −3.0e-6 and −1.7e-4 m/s (−0.0004 %, −0.005 %), the max errors by
+  < 1e-7° (``bench_mpc.py --days 30 --closed-loop [--scenario val-115w-2026-eutelsat]``). A one-year run of the
+  default scenario costs 21–22 s of CPU instead of 40–46 s (``bench_baselines.py --policy mpc``, 2026-12-20, the two
+  versions back to back); its ΔV is 50.51 instead of 50.55 m/s/yr, and the old code at solver_tol 1e-9 also gives
+  50.51: the year's sensitivity to solver precision, not a change of the controller. A solve that does not end
+  Solved/AlmostSolved is repeated once with the default refinement (:attr:`ConvexPlanner.retries`) before it
+  counts as a failure. The thrust rotation of every step is one compiled call
+  (:func:`station_to_satellite_rsw_nb`).
+  Measured and not taken: tolerances 1e-6/1e-5 (−0.5/−1 iteration, plans 1e-4 m/s off), no equilibration (no
+  gain), the condensed form (all of δ eliminated, window rows dense in the Δv: 2.2× SLOWER per solve), the faer solver
+  (slower), looser free-motion tolerances (output every Δt bounds the step: rtol 1e-8 saves 13 % of the
+  propagation for 2.5 m of prediction error).
 
 Estimator: the policy plans from the observation it is given. The registry puts it behind the navigation filter
 (:class:`agents.nav.NavFilteredPolicy`: the raw GPS velocity noise, 0.05 m/s, propagated over a day, would put
@@ -53,12 +72,13 @@ station state at t = k·Δt after the config epoch, as the target point method d
 Measured over 30 days (default scenario, seed 0): 9.93 m/s/yr behind the filter, 14.88 on the raw fix.
 
 Parameters (``configs/mpc.yaml``) and why — one-year runs of the default scenario (143°E from 2024-03-21, Next-ETS,
-full model, GPS noise, seed 0; ΔV over the year / over days 30–365, the ideal of those days being 53.28 m/s/yr):
+full model, GPS noise, seed 0; ΔV over the year / over days 30–365, the ideal of those days being 53.28 m/s/yr;
+measured with the earlier solver settings: the default now gives 50.51 over the year, see Solver):
 
 ============================================  =====================  ==================================
 setting                                        ΔV [m/s/yr]            max |λ|, |φ| [deg]; time/yr
 ============================================  =====================  ==================================
-default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 27–30 s one core
+default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 21–22 s one core
 GPS noise off                                  50.11 / 53.71          0.0460, 0.0460
 error target ±0.025° − 0.004°                  53.16 / 55.56          0.0211, 0.0210
 error target ±0.1° − 0.004°                    47.16 / 51.15          0.0960, 0.0960
@@ -90,12 +110,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
 from geosk_env.config import GeoSKConfig, load_config
 from geosk_env.dynamics.checks import check_number
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel, Propagator
+from geosk_env.dynamics.rsw import rsw_rows_nb
 from geosk_env.dynamics.station import StationPoint, rsw_basis
 
 from ..config import ConfigIO
@@ -103,10 +125,13 @@ from .base import Policy, absolute_state, station_states
 from .relmotion import OMEGA_STATION, cw_matrices, discretize_zoh
 
 DAY_S = 86400.0
-# Scaling of the conic program (Clarabel also equilibrates): Δv in mm/s, positions in m, velocities in mm/s, so
-# that the entries of A and of the solution are O(1)..O(1e4).
+# Scaling of the conic program (Clarabel also equilibrates): Δv in mm/s, positions in km, velocities in mm/s, so
+# that the entries of A and of the solution are O(1)..O(10) (the error targets ~34 km, Δv ≤ 30 mm/s per interval).
+# Positions in km rather than m: 12.8–14.1 interior-point iterations instead of 16.5–17.0 on the same problems, and
+# an accurate enough linear solve without iterative refinement (benchmarks/bench_mpc.py).
 DV_UNIT = 1.0e-3   # m/s per decision unit
 VEL_UNIT = 1.0e-3  # m/s per state velocity unit
+POS_UNIT = 1.0e3   # m per state position unit
 
 
 @dataclass(frozen=True)
@@ -123,6 +148,7 @@ class MPCConfig(ConfigIO):
     planning_atol_m: float = 1.0e-2
     solver_max_iter: int = 100
     solver_tol: float = 1.0e-7       # Clarabel tol_gap_abs/rel and tol_feas
+    solver_refine_max_iter: int = 0  # Clarabel iterative refinement steps per KKT solve (0: off; retry with 10)
 
     CONFIG_NAME = "MPC config"
 
@@ -135,10 +161,10 @@ class MPCConfig(ConfigIO):
         if self.target_fraction > 1.0:
             raise ValueError(f"MPC target_fraction must be in (0, 1] (a fraction of the window), got "
                              f"{self.target_fraction}")
-        for name in ("solver_max_iter",):
+        for name, lo in (("solver_max_iter", 1), ("solver_refine_max_iter", 0)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise ValueError(f"MPC {name} must be an integer >= 1, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                raise ValueError(f"MPC {name} must be an integer >= {lo}, got {v!r}")
             s(self, name, int(v))
         fm = self.planning_force_model
         if isinstance(fm, str):
@@ -156,10 +182,16 @@ class ConvexPlanner:
     ``solve(lon_free_m, lat_free_m, rad_free_m, dv_max_mps)``: free errors (N,) at the end of each interval, in
     metres (r₀·angle; radial in m, ignored without a radial target), and the per-interval Δv bound. Returns
     ``(dv (N, 3) [m/s, station RSW], info dict)``; ``dv`` is None when the solver failed.
+
+    ``pos_unit`` [m] (positions' unit inside the program), ``position_only`` (velocities eliminated from the
+    dynamics rows) and ``refine_max_iter`` (0: no iterative refinement, a failed solve retried with 10) only change
+    how the same program is solved; ``pos_unit=1, position_only=False, refine_max_iter=10`` is the original form
+    (benchmarks/bench_mpc.py's ``old``).
     """
 
     def __init__(self, n_steps: int, dt_s: float, lon_max_m: float, lat_max_m: float, rad_max_m: float | None,
-                 slack_weight: float, max_iter: int = 100, tol: float = 1e-7):
+                 slack_weight: float, max_iter: int = 100, tol: float = 1e-7, refine_max_iter: int = 0,
+                 pos_unit: float = POS_UNIT, position_only: bool = True):
         import clarabel
 
         self.n, self.dt_s = n, dt = int(n_steps), float(dt_s)
@@ -167,18 +199,21 @@ class ConvexPlanner:
         a_c, b_c = cw_matrices(OMEGA_STATION)
         ad, bd = discretize_zoh(a_c, b_c, dt)
         # scaled: δ = (pos [m], vel [VEL_UNIT]); input Δv [DV_UNIT] = u·dt  →  B_scaled = S⁻¹ bd / dt · DV_UNIT
-        sc = np.array([1.0] * 3 + [VEL_UNIT] * 3)
+        self.pos_unit = pu = float(pos_unit)
+        sc = np.array([pu] * 3 + [VEL_UNIT] * 3)
         self.ad = ad * sc[None, :] / sc[:, None]
         self.bv = bd / dt * DV_UNIT / sc[:, None]
         n = self.n
         nw = 3 if rad_max_m is not None else 2  # window axes: S, W (and R)
+        self.position_only = bool(position_only)
+        nd = 3 if self.position_only else 6  # unknowns per δ_{k+1}: positions only, or positions and velocities
         # variable layout
         self.i_v = 0                   # Δv_k (3N)
         self.i_tau = 3 * n             # τ_k ≥ ‖Δv_k‖ (N)
-        self.i_d = 4 * n               # δ_{k+1} (6N)
-        self.i_s = 10 * n              # slacks (nw·N)
-        nx = (10 + nw) * n
-        self.nx, self.nw = nx, nw
+        self.i_d = 4 * n               # δ_{k+1} (nd·N): positions first
+        self.i_s = (4 + nd) * n        # slacks (nw·N)
+        nx = (4 + nd + nw) * n
+        self.nx, self.nw, self.nd = nx, nw, nd
         rows, cols, vals = [], [], []
         b_parts, cones = [], []
         r = 0
@@ -186,20 +221,46 @@ class ConvexPlanner:
         def add(rr, cc, vv):
             rows.append(rr), cols.append(cc), vals.append(vv)
 
-        # 1) dynamics (zero cone): δ_{k+1} − A δ_k − B Δv_k = 0
-        for k in range(n):
-            for i in range(6):
-                add(r + i, self.i_d + 6 * k + i, 1.0)
-                if k > 0:
-                    for j in range(6):
-                        if self.ad[i, j] != 0.0:
-                            add(r + i, self.i_d + 6 * (k - 1) + j, -self.ad[i, j])
-                for j in range(3):
-                    if self.bv[i, j] != 0.0:
-                        add(r + i, self.i_v + 3 * k + j, -self.bv[i, j])
-            r += 6
-        b_parts.append(np.zeros(6 * n))
-        cones.append(clarabel.ZeroConeT(6 * n))
+        # 1) dynamics (zero cone)
+        if self.position_only:
+            # the velocities eliminated (exact): with A = [[Arr, Arv], [Avr, Avv]], B = [Br; Bv] and Arv invertible,
+            # v_k = Arv⁻¹ (p_{k+1} − Arr p_k − Br Δv_k), so that
+            #   p_1 = Br Δv_0,   p_{k+2} = M1 p_{k+1} + M0 p_k + Br Δv_{k+1} + U0 Δv_k
+            # with T = Arv Avv Arv⁻¹, M1 = Arr + T, M0 = Arv Avr − T Arr, U0 = Arv Bv − T Br (p_0 = v_0 = 0):
+            # 3N rows and unknowns instead of 6N, 18 % less time per solve (benchmarks/bench_mpc.py)
+            arr, arv, avr, avv = self.ad[:3, :3], self.ad[:3, 3:], self.ad[3:, :3], self.ad[3:, 3:]
+            br, bvv = self.bv[:3], self.bv[3:]
+            t_m = arv @ avv @ np.linalg.inv(arv)
+
+            def clean(m):  # rounding-level entries where the in-plane/cross-track blocks are decoupled → 0
+                return np.where(np.abs(m) > 1e-12 * np.abs(m).max(), m, 0.0)
+
+            m1, m0, u0, br = clean(arr + t_m), clean(arv @ avr - t_m @ arr), clean(arv @ bvv - t_m @ br), clean(br)
+            for k in range(n):  # rows of p_{k+1}
+                for i in range(3):
+                    add(r + i, self.i_d + 3 * k + i, 1.0)
+                    for j in range(3):
+                        for mat, col in ((br, self.i_v + 3 * k + j),
+                                         (m1, self.i_d + 3 * (k - 1) + j if k >= 1 else -1),
+                                         (u0, self.i_v + 3 * (k - 1) + j if k >= 1 else -1),
+                                         (m0, self.i_d + 3 * (k - 2) + j if k >= 2 else -1)):
+                            if col >= 0 and mat[i, j] != 0.0:
+                                add(r + i, col, -mat[i, j])
+                r += 3
+        else:  # the original form: δ_{k+1} − A δ_k − B Δv_k = 0 (kept for benchmarks/bench_mpc.py and the tests)
+            for k in range(n):
+                for i in range(6):
+                    add(r + i, self.i_d + 6 * k + i, 1.0)
+                    if k > 0:
+                        for j in range(6):
+                            if self.ad[i, j] != 0.0:
+                                add(r + i, self.i_d + 6 * (k - 1) + j, -self.ad[i, j])
+                    for j in range(3):
+                        if self.bv[i, j] != 0.0:
+                            add(r + i, self.i_v + 3 * k + j, -self.bv[i, j])
+                r += 6
+        b_parts.append(np.zeros(nd * n))
+        cones.append(clarabel.ZeroConeT(nd * n))
         # 2) nonnegative rows: τ_k ≤ dv_max; ±(free + δ_axis) − s ≤ max; s ≥ 0
         self.r_tau = r
         for k in range(n):
@@ -211,7 +272,7 @@ class ConvexPlanner:
         for a_i, (comp, _) in enumerate(axes):
             for k in range(n):
                 for sign in (1.0, -1.0):
-                    add(r, self.i_d + 6 * k + comp, sign)
+                    add(r, self.i_d + nd * k + comp, sign)
                     add(r, self.i_s + a_i * n + k, -1.0)
                     r += 1
         self.r_slack = r
@@ -233,7 +294,7 @@ class ConvexPlanner:
         self.A.sort_indices()
         q = np.zeros(nx)
         q[self.i_tau:self.i_tau + n] = 1.0
-        q[self.i_s:self.i_s + nw * n] = float(slack_weight)
+        q[self.i_s:self.i_s + nw * n] = float(slack_weight) * pu
         self.q = q
         self.P = sp.csc_matrix((nx, nx))
         self.b = np.zeros(r)
@@ -243,9 +304,16 @@ class ConvexPlanner:
         st.max_iter = int(max_iter)
         st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = float(tol)
         st.presolve_enable = False  # keep the row layout fixed, so that update(b=...) is allowed
+        # iterative refinement of each KKT solve: 0 (off) halves the time per iteration; with positions in km the
+        # plans stay within 1e-5 m/s of a 1e-10-tolerance solve. A solve that does not end Solved/AlmostSolved is
+        # repeated once with Clarabel's default refinement (10 steps) before it counts as a failure.
+        st.iterative_refinement_enable = int(refine_max_iter) > 0
+        st.iterative_refinement_max_iter = max(1, int(refine_max_iter))
         self._settings = st
         self._clarabel = clarabel
-        self.solver = clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, st)
+        self.solver = self._new_solver(careful=False)
+        self._careful = None  # the retry solver (default refinement), built on the first retry
+        self.retries = 0
         self.last_info: dict[str, Any] = {}
 
     def set_rhs(self, free_m: list[np.ndarray], dv_max_mps: float) -> None:
@@ -258,26 +326,60 @@ class ConvexPlanner:
             blk = np.empty(2 * n)
             blk[0::2] = lim - f   # +(f + δ) − s ≤ lim
             blk[1::2] = lim + f   # −(f + δ) − s ≤ lim
-            b[r:r + 2 * n] = blk
+            b[r:r + 2 * n] = blk / self.pos_unit
             r += 2 * n
+
+    def _new_solver(self, careful: bool):
+        st = self._settings
+        if careful:  # the same tolerances, Clarabel's default iterative refinement
+            st = self._clarabel.DefaultSettings()
+            for k in ("verbose", "max_iter", "tol_gap_abs", "tol_gap_rel", "tol_feas", "presolve_enable"):
+                setattr(st, k, getattr(self._settings, k))
+        return self._clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, st)
+
+    def _solve_with(self, careful: bool):
+        """(solution or None, error string or None): one Clarabel solve of the current right side b."""
+        try:
+            solver = self.solver if not careful else self._careful
+            if solver is not None and solver.is_data_update_allowed():
+                solver.update(b=self.b)
+            else:  # first retry, or a Clarabel build without in-place updates: (re)build, same result
+                solver = self._new_solver(careful)
+                if careful:
+                    self._careful = solver
+                else:
+                    self.solver = solver
+            return solver.solve(), None
+        except Exception as exc:  # noqa: BLE001 — a solver failure must never end an episode
+            return None, f"exception: {exc}"
+
+    def _solution(self, sol) -> np.ndarray | None:
+        """The solution vector of a usable solve (status Solved/AlmostSolved, finite), else None."""
+        if sol is None or str(sol.status) not in ("Solved", "AlmostSolved"):
+            return None
+        x = np.asarray(sol.x, dtype=float)
+        return x if x.shape == (self.nx,) and bool(np.all(np.isfinite(x))) else None
 
     def solve(self, lon_free_m, lat_free_m, rad_free_m, dv_max_mps: float):
         free = [lon_free_m, lat_free_m] + ([rad_free_m] if self.rad_max_m is not None else [])
         self.set_rhs(free, dv_max_mps)
-        try:
-            if self.solver.is_data_update_allowed():
-                self.solver.update(b=self.b)
-            else:  # (a Clarabel build without in-place updates) rebuild: same result, slower
-                self.solver = self._clarabel.DefaultSolver(self.P, self.q, self.A, self.b, self.cones, self._settings)
-            sol = self.solver.solve()
-        except Exception as exc:  # noqa: BLE001 — a solver failure must never end an episode
-            self.last_info = {"status": f"exception: {exc}", "iterations": 0}
+        sol, err = self._solve_with(careful=False)
+        iters = 0 if sol is None else int(sol.iterations)
+        x = self._solution(sol)
+        retried = False
+        if x is None and not self._settings.iterative_refinement_enable:
+            self.retries += 1
+            retried = True
+            sol, err = self._solve_with(careful=True)
+            iters += 0 if sol is None else int(sol.iterations)
+            x = self._solution(sol)
+        if sol is None:
+            self.last_info = {"status": err, "iterations": iters, "retried": retried}
             return None, self.last_info
-        status = str(sol.status)
-        x = np.asarray(sol.x, dtype=float)
         n = self.n
-        info = {"status": status, "iterations": int(sol.iterations), "solve_time_s": float(sol.solve_time)}
-        if status not in ("Solved", "AlmostSolved") or x.shape != (self.nx,) or not np.all(np.isfinite(x)):
+        info = {"status": str(sol.status), "iterations": iters, "solve_time_s": float(sol.solve_time),
+                "retried": retried}
+        if x is None:
             self.last_info = info
             return None, info
         dv = x[self.i_v:self.i_v + 3 * n].reshape(n, 3) * DV_UNIT
@@ -287,13 +389,34 @@ class ConvexPlanner:
         if over.any():
             dv[over] *= (dv_max_mps / nrm[over])[:, None]
         info["dv_mps"] = float(np.sum(np.linalg.norm(dv, axis=1)))
-        info["slack_m"] = float(np.sum(x[self.i_s:self.i_s + self.nw * n]))
+        info["slack_m"] = float(np.sum(x[self.i_s:self.i_s + self.nw * n])) * self.pos_unit
         self.last_info = info
         return dv, info
 
 
 # state columns
 C_K, C_SINCE, C_INIT, C_PLAN = 0, 1, 2, 3
+
+
+@numba.njit(cache=True)
+def station_to_satellite_rsw_nb(x_station, rel, dv, out):
+    """``out`` (3,) = ``dv`` (3,) given in the station RSW frame of ``x_station`` (6,), in the satellite's own RSW
+    frame at the estimate station + ``rel`` (6,) [m, m/s, station RSW axes]: the arithmetic of
+    :func:`agents.policies.base.absolute_state` and ``rsw_basis`` in one compiled call (it runs at every thrusting
+    step; the numpy version cost ~10 % of the policy's time in small-array calls)."""
+    bs = np.empty((3, 3))
+    rsw_rows_nb(x_station[:3], x_station[3:], bs)
+    r = np.empty(3)
+    v = np.empty(3)
+    w = np.empty(3)
+    for i in range(3):  # EME2000 = basisᵀ · RSW
+        r[i] = x_station[i] + (bs[0, i] * rel[0] + bs[1, i] * rel[1] + bs[2, i] * rel[2])
+        v[i] = x_station[3 + i] + (bs[0, i] * rel[3] + bs[1, i] * rel[4] + bs[2, i] * rel[5])
+        w[i] = bs[0, i] * dv[0] + bs[1, i] * dv[1] + bs[2, i] * dv[2]
+    bsat = np.empty((3, 3))
+    rsw_rows_nb(r, v, bsat)
+    for i in range(3):
+        out[i] = bsat[i, 0] * w[0] + bsat[i, 1] * w[1] + bsat[i, 2] * w[2]
 
 
 class MPCPolicy(Policy):
@@ -342,7 +465,8 @@ class MPCPolicy(Policy):
         self.station = StationPoint(c.station_lon_deg, c.station_lat_deg, c.station_radius_m)
         self._r_itrf = np.ascontiguousarray(self.station.r_itrf_m)
         self.planner = ConvexPlanner(self.n_horizon, self.dt_s, r0 * math.radians(lon_t), r0 * math.radians(lat_t),
-                                     rad_max, cfg.slack_weight, cfg.solver_max_iter, cfg.solver_tol)
+                                     rad_max, cfg.slack_weight, cfg.solver_max_iter, cfg.solver_tol,
+                                     cfg.solver_refine_max_iter)
         self.plans: list[dict[str, Any]] = []
         self.solver_failures = 0
 
@@ -424,9 +548,9 @@ class MPCPolicy(Policy):
             dv_k = np.zeros(3) if j >= nk else st[C_PLAN + 3 * j:C_PLAN + 3 * j + 3]
             if np.any(dv_k != 0.0):
                 # station RSW → the satellite's own RSW (the env's thrust frame), at the current estimate
-                x, basis_station = self.state_eme2000(obs[b], t)
-                basis_sat = rsw_basis(x[:3], x[3:])
-                u_sat = basis_sat @ (basis_station.T @ dv_k)
+                u_sat = np.empty(3)
+                station_to_satellite_rsw_nb(self.station_state(t)[0], self.relative_state(obs[b:b + 1])[0],
+                                            np.ascontiguousarray(dv_k), u_sat)
                 actions[b] = u_sat / self.dt_s * float(mass[b]) / self.thrust_n
             st[C_SINCE] += 1.0
             st[C_K] += 1.0
