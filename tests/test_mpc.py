@@ -10,7 +10,7 @@ import pytest
 
 from agents.benchmark.episodes import evaluation_config, run_episode
 from agents.benchmark.metrics import episode_metrics
-from agents.policies.mpc import ConvexPlanner, MPCConfig, MPCPolicy
+from agents.policies.mpc import DV_RESIDUE_FRACTION, ConvexPlanner, MPCConfig, MPCPolicy
 from agents.benchmark.registry import make_policy
 from geosk_env.observe import OBS_DIM, OBS_FIX_DR, OBS_PROPELLANT
 
@@ -239,17 +239,25 @@ def test_fast_settings_match_the_original_formulation():
     assert not planner._settings.iterative_refinement_enable
     dv_max = pol.thrust_n / 2000.0 * DT
     worst = {False: [0.0, 0.0], True: [0.0, 0.0]}
-    n_slack = 0
+    n_slack = n_residue = 0
     for lon, lat in _test_problems(pol, np.random.default_rng(7)):
         dv, info = planner.solve(lon, lat, None, dv_max)
         assert dv is not None and info["status"] == "Solved" and not info["retried"], info
-        obj = np.linalg.norm(dv, axis=1).sum() / 1e-3 + pol.cfg.slack_weight * info["slack_m"]
+        # the solver's objective: the plan's, plus the residue intervals it zeroed (at most n of 1e-5 full-thrust)
+        assert 0.0 <= info["dv_residue_mps"] <= n * DV_RESIDUE_FRACTION * dv_max
+        obj = ((np.linalg.norm(dv, axis=1).sum() + info["dv_residue_mps"]) / 1e-3
+               + pol.cfg.slack_weight * info["slack_m"])
         dv_ref, obj_ref, slack_ref = _reference_plan(n, DT, lim, pol.cfg.slack_weight, lon, lat, dv_max)
         needs_slack = slack_ref > 1.0  # [m] summed over the horizon
         n_slack += needs_slack
         w = worst[needs_slack]
         w[0] = max(w[0], abs(obj - obj_ref) / (1e-5 * abs(obj_ref) if needs_slack else 1e-4 + 1e-6 * abs(obj_ref)))
         w[1] = max(w[1], float(np.abs(dv - dv_ref).max()) / (2e-3 if needs_slack else 5e-5))
+        # coasting intervals are exactly 0, not the interior point's residue (which the reference keeps)
+        nrm, nrm_ref = np.linalg.norm(dv, axis=1), np.linalg.norm(dv_ref, axis=1)
+        assert np.all((nrm == 0.0) | (nrm >= DV_RESIDUE_FRACTION * dv_max)), nrm
+        n_residue += int(np.sum((nrm_ref > 0.0) & (nrm_ref < DV_RESIDUE_FRACTION * dv_max)))
+    assert n_residue > 0  # the reference solutions do hold residue intervals: the zeroing is exercised
     print(f"worst difference / tolerance (objective, Δv): no slack {worst[False]}, slack-bound ({n_slack}) {worst[True]}")
     assert 3 <= n_slack <= 20  # both kinds are tested
     assert max(worst[False] + worst[True]) <= 1.0, worst

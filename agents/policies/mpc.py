@@ -130,6 +130,7 @@ DAY_S = 86400.0
 # Positions in km rather than m: 12.8–14.1 interior-point iterations instead of 16.5–17.0 on the same problems, and
 # an accurate enough linear solve without iterative refinement (benchmarks/bench_mpc.py).
 DV_UNIT = 1.0e-3   # m/s per decision unit
+DV_RESIDUE_FRACTION = 1e-5  # planned Δv below this fraction of a full-thrust interval is solver residue: coast
 VEL_UNIT = 1.0e-3  # m/s per state velocity unit
 POS_UNIT = 1.0e3   # m per state position unit
 
@@ -388,6 +389,13 @@ class ConvexPlanner:
         over = nrm > dv_max_mps
         if over.any():
             dv[over] *= (dv_max_mps / nrm[over])[:, None]
+        # an interior point leaves the intervals that should coast at a residue, not at 0, and the env would count
+        # each as a thrusting step (duty cycle, arcs). Below DV_RESIDUE_FRACTION of a full-thrust interval the
+        # interval coasts: 3e-7 m/s for Next-ETS, below the plan's own precision (within ~1e-5 m/s of a tight
+        # reference solve); one-year closed-loop plans hold nothing between 1e-9 and 1e-5 m/s.
+        residue = np.minimum(nrm, dv_max_mps) < DV_RESIDUE_FRACTION * dv_max_mps
+        info["dv_residue_mps"] = float(np.sum(nrm[residue]))
+        dv[residue] = 0.0
         info["dv_mps"] = float(np.sum(np.linalg.norm(dv, axis=1)))
         info["slack_m"] = float(np.sum(x[self.i_s:self.i_s + self.nw * n])) * self.pos_unit
         self.last_info = info
