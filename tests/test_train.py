@@ -82,6 +82,7 @@ def test_saved_config_is_complete_and_reloads(ppo_run: Path):
     assert set(saved["env"]) == {f.name for f in fields(GeoSKConfig)}
     assert set(saved["train"]) == {f.name for f in fields(TrainSettings)}
     assert saved["env"]["episode_days"] == 1.0 and saved["train"]["num_envs"] == 4
+    assert saved["train"]["env_mix"] is None  # no mix: every env runs env: (tests/test_rl_mix.py)
 
 
 def test_algo_keys_are_sb3_signature():
@@ -106,7 +107,8 @@ def test_default_configs_list_every_key():
         raw = yaml.safe_load((REPO / path).read_text())
         assert set(raw["algo"]) <= {f.name for f in fields(cls)}, path
         assert set(ALGO_DEFAULTS[raw["algo"]["name"]]) <= set(raw["algo"]), path  # every departure from SB3 shown
-        assert set(raw["train"]) == {f.name for f in fields(TrainSettings)}, path
+        # every key shown, but train.env_mix (a list of mappings) only as a commented example in configs/ppo.yaml
+        assert set(raw["train"]) | {"env_mix"} == {f.name for f in fields(TrainSettings)}, path
         assert set(raw["obs"]) == {f.name for f in fields(ObsConfig)}, path
         assert set(raw["act"]) == {f.name for f in fields(ActConfig)}, path
         cfg = load_run_config(REPO / path)

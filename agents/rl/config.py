@@ -11,7 +11,8 @@ A run is one YAML config with four sections, validated once here into dataclasse
 * ``algo``  — ``name`` (ppo | sac) and any keyword of SB3's ``PPO`` / ``SAC`` constructor (:data:`PPOConfig`,
   :data:`SACConfig`: dataclasses generated from SB3's signature with this project's defaults, :data:`ALGO_DEFAULTS`),
   including ``policy_kwargs`` (:class:`PolicyKwargs`);
-* ``train`` — budget, vectorization, normalization, evaluation, checkpoints, seeds (:class:`TrainSettings`).
+* ``train`` — budget, vectorization, normalization, evaluation, checkpoints, seeds (:class:`TrainSettings`), and
+  ``env_mix``: training envs split into groups that fly other stations or spacecraft (:mod:`agents.rl.mix`).
 
 ``docs/training.md`` documents every key, the run folder and the resume rules.
 
@@ -36,6 +37,7 @@ from geosk_env.resources import packaged_config, resolve_config_path
 from ..config import check_bool, check_float, check_int
 
 from .act import ActConfig
+from .mix import check_mix_entry, group_sizes
 from .obs import ObsConfig, ObsPipeline
 
 DEFAULT_CONFIG = packaged_config("ppo.yaml")
@@ -215,6 +217,8 @@ class TrainSettings:
 
     total_timesteps: int = 8_000_000   # env steps (summed over the vectorized envs)
     num_envs: int = 64                 # satellites in the batched env (one compiled call steps them all)
+    env_mix: Any = None                # None: every env runs env:. A list of GeoSK-v0 override mappings: the envs
+    #                                    are split into one group per entry, group g runs env: + entry g (agents/rl/mix.py)
     seed: int = 0                      # model seed; the training envs are seeded seed, seed + 1, ...
     device: str = "cpu"                # torch device ("cpu" is right for these small MLPs)
     torch_threads: int = 1             # torch.set_num_threads (0: torch's default); 1, because torch's idle OpenMP
@@ -247,6 +251,13 @@ class TrainSettings:
         if not isinstance(self.eval_env, Mapping):
             raise ValueError(f"train eval_env must be a mapping of GeoSK-v0 overrides, got {self.eval_env!r}")
         _set(self, "eval_env", dict(self.eval_env))
+        if self.env_mix is not None:
+            mix = self.env_mix
+            if isinstance(mix, (str, bytes, Mapping)) or not isinstance(mix, (list, tuple)) or not mix:
+                raise ValueError(f"train env_mix must be null or a non-empty list of GeoSK-v0 override mappings "
+                                 f"(e.g. [{{station_lon_deg: 143.0}}, {{station_lon_deg: 60.0}}]), got {mix!r}")
+            _set(self, "env_mix", tuple(check_mix_entry(i, e) for i, e in enumerate(mix)))
+            group_sizes(self.num_envs, len(self.env_mix))  # every group needs at least one env
 
 
 @dataclass(frozen=True)
@@ -264,6 +275,30 @@ class RunConfig:
             raise ValueError(f"RunConfig act must be an ActConfig, got {self.act!r}")
         self.eval_env_config()  # the held-out overrides must be valid GeoSK-v0 keys
         ObsPipeline(self.env, self.obs, self.act)  # the filter must suit the env (e.g. its action frame)
+        for g, env in enumerate(self.mix_env_configs() or ()):
+            try:
+                ObsPipeline(env, self.obs, self.act)  # each group's pipeline is built for its own scenario
+            except ValueError as exc:
+                raise ValueError(f"train env_mix[{g}]: {exc}") from None
+
+    def mix_env_configs(self) -> list[GeoSKConfig] | None:
+        """The env config of each ``train.env_mix`` group (``env:`` + the entry's overrides); None without a mix."""
+        if self.train.env_mix is None:
+            return None
+        out = []
+        for g, entry in enumerate(self.train.env_mix):
+            try:
+                out.append(self.env.with_overrides(**entry))
+            except (ValueError, TypeError) as exc:
+                raise ValueError(f"train env_mix[{g}]: {exc}") from None
+        return out
+
+    def mix_groups(self) -> list[tuple[GeoSKConfig, int, int]]:
+        """(env config, number of envs, seed offset) of each group: one group of ``env:`` without a mix."""
+        configs = self.mix_env_configs() or [self.env]
+        sizes = group_sizes(self.train.num_envs, len(configs))
+        offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
+        return [(c, n, int(o)) for c, n, o in zip(configs, sizes, offsets)]
 
     def eval_env_config(self) -> GeoSKConfig:
         try:

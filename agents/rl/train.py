@@ -20,16 +20,37 @@ from geosk_env.sb3 import GeoSKSB3VecEnv
 
 from .callbacks import GeoSKEval, GeoSKStats, RunCheckpoint, SaveVecNormalize
 from .config import RunConfig
+from .mix import MixVecEnv
 from .obs import GeoSKObsVecEnv, ObsPipeline
 from .policy import ALGO_CLASSES
 from .runs import CHECKPOINT_PREFIX, Checkpoint, RunFolder
 
 
+def _obs_vec_env(cfg: RunConfig, env_config: GeoSKConfig, num_envs: int, seed: int,
+                 reset_seed: int | None = None) -> GeoSKObsVecEnv:
+    """Batched GeoSK-v0 of one scenario → its observation pipeline (filter and act transform for that scenario)."""
+    base = GeoSKSB3VecEnv(num_envs=num_envs, seed=seed, config=env_config)
+    return GeoSKObsVecEnv(base, ObsPipeline(env_config, cfg.obs, cfg.act), reset_seed=reset_seed)
+
+
 def make_vec_env(cfg: RunConfig, env_config: GeoSKConfig, num_envs: int, seed: int, monitor_file: Path | None,
                  reset_seed: int | None = None):
     """Batched GeoSK-v0 → observation pipeline → VecMonitor (true episode returns) → VecNormalize (if any)."""
-    base = GeoSKSB3VecEnv(num_envs=num_envs, seed=seed, config=env_config)
-    venv = GeoSKObsVecEnv(base, ObsPipeline(env_config, cfg.obs, cfg.act), reset_seed=reset_seed)
+    return _monitor_and_normalize(cfg, _obs_vec_env(cfg, env_config, num_envs, seed, reset_seed), monitor_file)
+
+
+def make_train_env(cfg: RunConfig, monitor_file: Path | None):
+    """The training env: :func:`make_vec_env` of ``env:`` (``train.env_mix`` null), or the groups of the mix, each
+    batched GeoSK-v0 with its own pipeline and seed offset, concatenated (:class:`agents.rl.mix.MixVecEnv`) under one
+    VecMonitor and one VecNormalize."""
+    t = cfg.train
+    if t.env_mix is None:
+        return make_vec_env(cfg, cfg.env, t.num_envs, t.seed, monitor_file)
+    groups = [_obs_vec_env(cfg, env, n, t.seed + off) for env, n, off in cfg.mix_groups()]
+    return _monitor_and_normalize(cfg, MixVecEnv(groups), monitor_file)
+
+
+def _monitor_and_normalize(cfg: RunConfig, venv, monitor_file: Path | None):
     venv = VecMonitor(venv, filename=None if monitor_file is None else str(monitor_file),
                       info_keywords=("dv_total_mps",))
     t = cfg.train
@@ -100,7 +121,7 @@ def _load_checkpoint(cfg: RunConfig, run: RunFolder, ck: Checkpoint):
     """(model, env) from checkpoint ``ck`` (found by :func:`find_resumable_checkpoint`); raises if it fails now."""
     needs_vn = cfg.train.normalize_obs or cfg.train.normalize_reward
     mon = monitor_file(run, ck.steps)
-    venv = make_vec_env(cfg, cfg.env, cfg.train.num_envs, cfg.train.seed, mon)
+    venv = make_train_env(cfg, mon)
     if needs_vn:
         venv = VecNormalize.load(str(ck.vecnormalize), venv.venv)
         venv.training = True
@@ -191,7 +212,7 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
     if model is not None:
         _log(f"resuming from checkpoint {ck.model.name} at {start} timesteps (target {t.total_timesteps})")
     else:
-        venv = make_vec_env(cfg, cfg.env, t.num_envs, t.seed, monitor_file(run, 0))
+        venv = make_train_env(cfg, monitor_file(run, 0))
         model = _new_model(cfg, venv)
     model.set_logger(_make_logger(run, run.path / f"progress{suffix}.csv"))
 
