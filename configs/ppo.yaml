@@ -44,6 +44,9 @@ algo:                         # any keyword of SB3's PPO (the run's config.yaml 
 train:
   total_timesteps: 8000000    # ~20 min alone on 2 cores (2026-12-15 host)
   num_envs: 64
+  # env_mix:                  # null (default): every env runs env:. A list of GeoSK-v0 overrides: num_envs split
+  #   - {}                    # into one group per entry, group g runs env: + entry g with its own obs pipeline
+  #   - {station_lon_deg: -170.0, spacecraft: eutelsat-115wb}   # (docs/training.md "Training on a mix")
   seed: 0
   device: cpu
   torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's
