@@ -20,10 +20,11 @@ act:                          # network action -> env action; the same transform
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
   accel_unit: null            # null: thrust fraction of the flown spacecraft; next-ets or m/s^2: an acceleration
+  power: 1.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
 algo:                         # any keyword of SB3's PPO (the run's config.yaml lists them all); shown: ours
   name: ppo
   policy: MlpPolicy
-  learning_rate: 1.0e-4       # 3e-4 peaked at 400 k steps, then the held-out score fell (docs/rl.md)
+  learning_rate: 1.0e-4       # or lin_<x>: x falling linearly to 0. 3e-4 peaked at 400 k steps, then the held-out score fell (docs/rl.md)
   n_steps: 128                # per env: 128 x 64 envs = 8192 steps per rollout
   batch_size: 1024
   n_epochs: 10

@@ -16,6 +16,7 @@ act:                          # network action -> env action; the same transform
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
   accel_unit: null            # null: thrust fraction of the flown spacecraft; next-ets or m/s^2: an acceleration
+  power: 1.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
 algo:                         # any keyword of SB3's SAC (the run's config.yaml lists them all); shown: ours
   name: sac
   policy: MlpPolicy

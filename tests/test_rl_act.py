@@ -37,6 +37,9 @@ def _f_over_m(name: str) -> float:
     ({"accel_unit": "voyager"}, r"unknown spacecraft preset 'voyager'; valid: \['eutelsat-115wb', 'next-ets'\]"),
     ({"accel_unit": -1e-5}, r"accel_unit must be null, a spacecraft preset name or a positive number.*-1e-05"),
     ({"accel_unit": 0}, r"accel_unit must be .*positive.*got 0"),
+    ({"power": 0.5}, r"power must be a number in \[1, 10\].*got 0.5"),
+    ({"power": "cubic"}, r"power must be a number >= 1, got 'cubic'"),
+    ({"power": float("nan")}, r"power must be a number in \[1, 10\].*nan"),
     ({"dead_zone": 0.1}, r"unknown act key\(s\) \['dead_zone'\]; valid keys: \['accel_unit', 'deadzone', "),
 ])
 def test_bad_act_settings_name_the_value(raw, message):
@@ -48,7 +51,7 @@ def test_run_config_act_section_validated_and_saved():
     cfg = load_run_config(None, sets=["act.deadzone=0.25", "act.accel_unit=next-ets"])
     assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets")
     d = cfg.to_dict()
-    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets"}
+    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 1.0}
     assert RunConfig.from_dict(d) == cfg
     assert load_run_config(None).act == ActConfig()  # the shipped default: the env action unchanged
     assert ActConfig(accel_unit="1.5e-5").accel_unit == 1.5e-5  # YAML may give a number as a string
@@ -69,6 +72,23 @@ def test_dead_zone_math():
     np.testing.assert_allclose(cut.to_env(a), [[0.0, 0.0, 0.6], [-1.0, 0.35, -1.0]], rtol=1e-6)
     ident = ActTransform(NEXT_ETS, ActConfig())
     assert ident.identity and np.array_equal(ident.to_env(a[:1]), a[:1])  # unchanged, bit for bit
+
+
+def test_power_math():
+    """sign(a)|a|^p per component after the dead zone; onto [-1, 1]; a cos profile becomes cos^p (its N-S
+    efficiency, the share of the ΔV that changes the inclination, rises from pi/4 to the Wallis ratio)."""
+    a = np.array([[0.5, -0.2, 1.0], [-1.0, 0.0, -3.0]])
+    t = ActTransform(NEXT_ETS, ActConfig(power=3))
+    np.testing.assert_allclose(t.to_env(a), [[0.125, -0.008, 1.0], [-1.0, 0.0, -1.0]], rtol=1e-12)
+    dz = ActTransform(NEXT_ETS, ActConfig(power=2, deadzone=0.2))
+    np.testing.assert_allclose(dz.to_env(np.array([[0.6, -0.1, -1.0]])), [[0.25, 0.0, -1.0]], rtol=1e-12)
+    assert not t.identity and ActTransform(NEXT_ETS, ActConfig(power=1)).identity
+    # the efficiency of a throttle that follows cos(theta) over the thrusting half orbit
+    theta = np.linspace(-np.pi / 2, np.pi / 2, 200_001)
+    for p, expect in ((1, np.pi / 4), (3, (3 * np.pi / 8) / (4 / 3)), (5, (5 * np.pi / 16) / (16 / 15))):
+        thrust = ActTransform(NEXT_ETS, ActConfig(power=p)).to_env(np.c_[0 * theta, 0 * theta, np.cos(theta)])[:, 2]
+        eff = np.trapezoid(thrust * np.cos(theta), theta) / np.trapezoid(thrust, theta)
+        assert eff == pytest.approx(expect, rel=1e-6)
 
 
 def test_acceleration_unit_is_the_same_acceleration_on_every_spacecraft():
@@ -115,14 +135,18 @@ def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
     """train.py with an act section → config.yaml holds it → RLPolicy flies it on Eutelsat with the scale of
     Eutelsat's F/m0, and its actions are the transform of the network's."""
     res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
-                          "act", "--set", "act.deadzone=0.3", "--set", "act.accel_unit=next-ets"],
+                          "act", "--set", "act.deadzone=0.3", "--set", "act.accel_unit=next-ets",
+                          "--set", "act.power=2", "--set", "algo.learning_rate=lin_3e-4"],
                          cwd=REPO, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout + res.stderr
     run = tmp_path / "act"
     saved = yaml.safe_load((run / "config.yaml").read_text())
-    assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets"}
+    assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0}
+    assert saved["algo"]["learning_rate"] == "lin_0.0003"
     home = load_rl_policy(run)
-    assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets") and home.pipeline.act.scale == 1.0
+    assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets", power=2) and home.pipeline.act.scale == 1.0
+    # the linear schedule went through SB3's save and load: 3e-4 at the start, 0 at the end
+    assert home.model.lr_schedule(1.0) == pytest.approx(3e-4) and home.model.lr_schedule(0.0) == 0.0
     away = load_rl_policy(run, scenario=EUTELSAT.with_overrides(station_lon_deg=-115.0))
     assert away.pipeline.act.scale == pytest.approx(_f_over_m("next-ets") / _f_over_m("eutelsat-115wb"))
     import gymnasium as gym

@@ -11,7 +11,14 @@ acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
    single point a = 0 that a throttle policy never hits (the released PPO throttled at a median 12 %, every step).
    ``deadzone_rescale: false`` keeps ``a`` unchanged above d instead: the smallest thrust is then d (a minimum
    impulse bit), which leaves the policy only coasting or thrusting at ≥ d — arcs rather than a trickle.
-2. ``accel_unit`` (default ``null``: the flown spacecraft's own maximum thrust, the env's unit): the network action
+2. ``power`` p ≥ 1 (default 1: off), per component after the dead zone: ``sign(a)·|a|^p``. Still continuous and
+   onto [-1, 1], but small outputs thrust far less than large ones (p = 3: a = 0.3 → 2.7 % thrust), so a policy
+   whose output varies smoothly with the orbit phase (∝ cos θ for the N–S job) thrusts ∝ cos^p θ, concentrated
+   near the phase where the thrust counts: a cos θ profile puts π/4 = 78.5 % of its ΔV into the inclination
+   change, cos³ θ 88.4 %, cos⁵ θ 92.0 % (the ratios ∫cos^(p+1) / ∫cos^p over the half orbit; Wallis integrals).
+   A dead zone does the same by cutting the low part off, but leaves a flat region where the policy gradient of
+   the thrust is zero; the power keeps a gradient everywhere except at a = 0.
+3. ``accel_unit`` (default ``null``: the flown spacecraft's own maximum thrust, the env's unit): the network action
    1 means this ACCELERATION — a spacecraft preset name (its F/m₀, e.g. ``next-ets``: 0.075 N / 4 500 kg =
    1.67e-5 m/s²) or a number in m/s². The env action is then ``a · accel_unit / (F/m₀)`` of the spacecraft of the
    scenario flown (its norm clipped to 1 by the env, as every action), so one agent commands the same acceleration
@@ -21,7 +28,7 @@ acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
    spacecraft) are divided by ``accel_unit / (F/m₀)``. With the training spacecraft's own F/m₀ (e.g.
    ``accel_unit: next-ets`` for a Next-ETS training) training is unchanged: only other spacecraft see a difference.
 
-Both also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
+All three also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
 acceleration is ``|a|·F/m``, the quantity scaled.
 """
 from __future__ import annotations
@@ -51,6 +58,7 @@ class ActConfig:
     deadzone: float = 0.0        # per component: |a| <= deadzone -> 0 (coast), above rescaled onto (0, 1]
     deadzone_rescale: bool = True  # false: above the dead zone a is kept (the smallest thrust is then deadzone)
     accel_unit: Any = None       # None: thrust fraction of the flown spacecraft; preset name or m/s^2: acceleration
+    power: float = 1.0           # per component sign(a)|a|^power after the dead zone (1: off)
 
     def __post_init__(self):
         d = self.deadzone
@@ -65,6 +73,16 @@ class ActConfig:
         object.__setattr__(self, "deadzone", d)
         if not isinstance(self.deadzone_rescale, bool):
             raise ValueError(f"act deadzone_rescale must be true or false, got {self.deadzone_rescale!r}")
+        p = self.power
+        if isinstance(p, str):
+            try:
+                p = float(p)
+            except ValueError:
+                raise ValueError(f"act power must be a number >= 1, got {self.power!r}") from None
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not (1.0 <= p <= 10.0):  # also rejects nan
+            raise ValueError(f"act power must be a number in [1, 10] (1: off; above 10 almost every action coasts), "
+                             f"got {self.power!r}")
+        object.__setattr__(self, "power", float(p))
         u = self.accel_unit
         if u is None:
             return
@@ -103,7 +121,7 @@ class ActTransform:
         unit = self.config.accel_unit_mps2
         # env action per network action: 1 if the unit is the spacecraft's own F/m0
         self.scale = 1.0 if unit is None else unit / self.spacecraft_accel_mps2
-        self.identity = self.config.deadzone == 0.0 and self.scale == 1.0
+        self.identity = self.config.deadzone == 0.0 and self.scale == 1.0 and self.config.power == 1.0
 
     def to_env(self, actions: np.ndarray) -> np.ndarray:
         """Network actions (N, 3) (clipped to [-1, 1] as SB3 does) → env actions (N, 3), in the input's float dtype
@@ -119,6 +137,8 @@ class ActTransform:
             a = np.sign(a) * np.maximum(np.abs(a) - d, 0.0) / (1.0 - d)
         elif d > 0.0:
             a = np.where(np.abs(a) > d, a, 0.0)
+        if self.config.power != 1.0:
+            a = np.sign(a) * np.abs(a) ** self.config.power
         return (a * self.scale).astype(dtype)
 
     def obs_to_agent(self, x: np.ndarray, thrust_idx: np.ndarray) -> np.ndarray:

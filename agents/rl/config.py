@@ -123,9 +123,34 @@ def _sac_ent_coef(name: str, v: Any) -> Any:
     return check_float(f"{name} (or 'auto', 'auto_<init>')", v, 0.0)
 
 
+class LinearSchedule:
+    """``learning_rate: lin_<x>`` (the rl-baselines3-zoo spelling): x at the start, falling linearly to 0 at the
+    end of the run. SB3 calls it with the remaining progress (1 → 0). A class, not a lambda: SB3 pickles it into
+    the saved model."""
+
+    def __init__(self, initial: float):
+        self.initial = float(initial)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.initial * progress_remaining
+
+    def __repr__(self) -> str:
+        return f"LinearSchedule({self.initial!r})"
+
+
+def _learning_rate(name: str, v: Any) -> Any:
+    if isinstance(v, str) and v.startswith("lin_"):
+        try:
+            x = check_float(name, v[4:], 0.0, lo_open=True)
+        except ValueError:
+            raise ValueError(f"{name} 'lin_<initial>' needs a positive finite initial rate, got {v!r}") from None
+        return f"lin_{x!r}"
+    return check_float(f"{name} (a number or 'lin_<initial>')", v, 0.0, lo_open=True)
+
+
 # value checks of the keys whose ranges SB3 does not check before training starts (name → check(label, value))
 ALGO_CHECKS: dict[str, Any] = {
-    "learning_rate": lambda n, v: check_float(n, v, 0.0, lo_open=True),
+    "learning_rate": _learning_rate,
     "n_steps": _positive_int, "batch_size": _positive_int, "n_epochs": _positive_int, "buffer_size": _positive_int,
     "train_freq": _positive_int, "target_update_interval": _positive_int,
     "learning_starts": lambda n, v: check_int(n, v, 0),
@@ -174,6 +199,9 @@ class AlgoConfigBase:
     def sb3_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of SB3's constructor (``policy`` included)."""
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "policy_kwargs")}
+        lr = d.get("learning_rate")
+        if isinstance(lr, str):  # "lin_<x>", checked in __post_init__
+            d["learning_rate"] = LinearSchedule(float(lr[4:]))
         d["policy_kwargs"] = self.policy_kwargs.to_sb3()
         return d
 
