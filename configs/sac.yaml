@@ -6,6 +6,12 @@ env:                          # GeoSK-v0 keyword arguments (README "Arguments");
   episode_days: 120.0         # inclination grows ~0.9 deg/yr: uncontrolled, the latitude leaves at ~40 days;
                               # 60-day episodes trained a policy that lost latitude at day 67 of a year
   terminate_on_exit: true     # leaving the window ends the episode (with reward.exit_penalty)
+  reward:                     # GeoSK-v0 reward terms (README "Rewards"); outside_weight 2, exit_penalty 10 kept
+    alive: 3.0                # above the worst per-step dV cost (2.5): with 1, the shaped reward taught SAC to leave
+    dv_weight: 2.5            # PPO's weight; the env default (1) let the released 2026-12-15 SAC spend 7.7x the ideal
+    deviation_weight: 4.0     # x^2 cost from the station point on (deviation_free 0), 4 at the edge in latitude ...
+    lon_factor: 0.5           # ... and 2 in longitude: weight 2 on both held 0.033 deg / 0.050 deg (docs/rl.md try 33)
+    deviation_free: 0.0
 obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl/obs.py)
   filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
   mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
@@ -13,14 +19,14 @@ obs:                          # what the network sees; the same pipeline runs at
   filter_bias_walk_mps2: 1.0e-7
   filter_natural_accel: true
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
-  deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
+  deadzone: 0.1               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
-  accel_unit: null            # null: thrust fraction of the flown spacecraft; next-ets or m/s^2: an acceleration
+  accel_unit: next-ets        # an action of 1 is Next-ETS's F/m0 on every spacecraft (null: each one's own thrust)
   power: 1.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
 algo:                         # any keyword of SB3's SAC (the run's config.yaml lists them all); shown: ours
   name: sac
   policy: MlpPolicy
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-4       # 3e-4 peaked at 200 k steps and fell (docs/rl.md try 28); 1e-4 still rose at 500 k
   buffer_size: 300000         # ~60 MB in memory and in the replay-buffer checkpoint
   learning_starts: 10000
   batch_size: 256
@@ -28,8 +34,8 @@ algo:                         # any keyword of SB3's SAC (the run's config.yaml 
   gamma: 0.995                # horizon ~200 steps (4 days): a drift takes days to leave the window
   train_freq: 1               # every vectorized step (num_envs env steps) ...
   gradient_steps: 2           # ... two gradient steps: one update per 8 env steps with 16 envs
-  ent_coef: auto
-  target_entropy: -6.0        # below SB3's auto (-3): less exploration noise, which a 150k-step trial spent as 358 m/s/yr of dV
+  ent_coef: 0.001             # fixed: the learned coefficient (auto, target entropy -6) kept the thrust high (7.7x the ideal)
+  target_entropy: -6.0        # used only with ent_coef auto
   use_sde: false
   sde_sample_freq: -1
   policy_kwargs:
@@ -37,7 +43,7 @@ algo:                         # any keyword of SB3's SAC (the run's config.yaml 
     activation_fn: relu
     log_std_init: null        # SB3's SAC uses it only with use_sde
 train:
-  total_timesteps: 300000     # SAC is gradient-bound: ~570 steps/s alone on 2 cores, ~10 min (~95 beside a PPO run)
+  total_timesteps: 500000     # SAC is gradient-bound: 326-516 steps/s beside one or two PPO runs on 2 cores (16-26 min)
   num_envs: 16
   seed: 0
   device: cpu
@@ -46,7 +52,7 @@ train:
   normalize_reward: true
   clip_obs: 10.0
   clip_reward: 10.0
-  eval_freq: 100000
+  eval_freq: 50000
   eval_episodes: 8
   eval_seed: 1000000          # held-out GPS noise and injection errors
   eval_env:                   # held-out start epochs: after the training year

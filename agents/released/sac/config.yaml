@@ -1,4 +1,4 @@
-# Resolved train.py config: every key with its value (agents/training.py, docs/training.md)
+# Resolved train.py config: every key with its value (agents/rl/config.py, docs/training.md)
 env:
   station_lon_deg: 143.0
   station_lat_deg: 0.0
@@ -31,11 +31,13 @@ env:
   action_mode: throttle
   action_frame: RSW
   reward:
-    alive: 1.0
-    dv_weight: 1.0
-    deviation_weight: 0.5
+    alive: 3.0
+    dv_weight: 2.5
+    deviation_weight: 4.0
     outside_weight: 2.0
     exit_penalty: 10.0
+    deviation_free: 0.0
+    lon_factor: 0.5
   terminate_on_exit: true
   integrator:
     rtol: 1.0e-13
@@ -52,10 +54,15 @@ obs:
   filter_accel_sigma_mps2: 5.0e-07
   filter_bias_walk_mps2: 1.0e-07
   filter_natural_accel: true
+act:
+  deadzone: 0.1
+  deadzone_rescale: true
+  accel_unit: next-ets
+  power: 1.0
 algo:
   name: sac
   policy: MlpPolicy
-  learning_rate: 0.0003
+  learning_rate: 0.0001
   buffer_size: 300000
   learning_starts: 10000
   batch_size: 256
@@ -63,10 +70,18 @@ algo:
   gamma: 0.995
   train_freq: 1
   gradient_steps: 2
-  ent_coef: auto
+  action_noise: null
+  replay_buffer_class: null
+  replay_buffer_kwargs: null
+  optimize_memory_usage: false
+  n_steps: 1
+  ent_coef: 0.001
+  target_update_interval: 1
   target_entropy: -6.0
   use_sde: false
   sde_sample_freq: -1
+  use_sde_at_warmup: false
+  stats_window_size: 100
   policy_kwargs:
     net_arch:
     - 128
@@ -74,8 +89,9 @@ algo:
     activation_fn: relu
     log_std_init: null
 train:
-  total_timesteps: 300000
+  total_timesteps: 500000
   num_envs: 16
+  env_mix: null
   seed: 0
   device: cpu
   torch_threads: 1
@@ -83,7 +99,7 @@ train:
   normalize_reward: true
   clip_obs: 10.0
   clip_reward: 10.0
-  eval_freq: 100000
+  eval_freq: 50000
   eval_episodes: 8
   eval_seed: 1000000
   eval_env:
@@ -92,4 +108,4 @@ train:
   checkpoint_freq: 250000
   keep_replay_buffers: 1
   log_interval: 1
-  progress_bar: true
+  progress_bar: false
