@@ -117,8 +117,8 @@ FORCE_MODEL_PRESETS: dict[str, ForceModel] = {
 # Television, 12 March 2015). Next-ETS: 4500 (1 − e^(−1125/15141)) = 322 kg → 330 kg; Eutelsat 115 West B:
 # 2205 (1 − e^(−1125/34323)) = 71.1 kg → 75 kg. For Next-ETS even a year of continuous full thrust burns only
 # 156 kg (ṁ·1 yr), so no one-year result of the benchmark can reach the Next-ETS load; Eutelsat 115 West B at full
-# thrust would empty its 75 kg in 181 days (it holds 1 188 m/s: 2.9 years of the least efficient released agent's
-# 402 m/s/yr).
+# thrust would empty its 75 kg in 181 days (it holds 1 188 m/s: 2.9 years at the 402 m/s/yr that the SAC released
+# until 2026-12-20 spent).
 NEXT_ETS_PROPELLANT_KG = 330.0
 EUTELSAT_115WB_PROPELLANT_KG = 75.0
 
