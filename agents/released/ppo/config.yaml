@@ -1,4 +1,4 @@
-# Resolved train.py config: every key with its value (agents/training.py, docs/training.md)
+# Resolved train.py config: every key with its value (agents/rl/config.py, docs/training.md)
 env:
   station_lon_deg: 143.0
   station_lat_deg: 0.0
@@ -31,12 +31,13 @@ env:
   action_mode: throttle
   action_frame: RSW
   reward:
-    alive: 1.0
+    alive: 2.0
     dv_weight: 2.5
-    deviation_weight: 1.0
+    deviation_weight: 2.0
     outside_weight: 2.0
     exit_penalty: 10.0
     deviation_free: 0.5
+    lon_factor: 1.0
   terminate_on_exit: true
   integrator:
     rtol: 1.0e-13
@@ -53,6 +54,11 @@ obs:
   filter_accel_sigma_mps2: 5.0e-07
   filter_bias_walk_mps2: 1.0e-07
   filter_natural_accel: true
+act:
+  deadzone: 0.0
+  deadzone_rescale: true
+  accel_unit: next-ets
+  power: 2.0
 algo:
   name: ppo
   policy: MlpPolicy
@@ -63,13 +69,17 @@ algo:
   gamma: 0.999
   gae_lambda: 0.95
   clip_range: 0.2
+  clip_range_vf: null
+  normalize_advantage: true
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  target_kl: null
-  normalize_advantage: true
   use_sde: false
   sde_sample_freq: -1
+  rollout_buffer_class: null
+  rollout_buffer_kwargs: null
+  target_kl: null
+  stats_window_size: 100
   policy_kwargs:
     net_arch:
     - 64
@@ -77,9 +87,10 @@ algo:
     activation_fn: tanh
     log_std_init: -1.0
 train:
-  total_timesteps: 8000000
+  total_timesteps: 4000000
   num_envs: 64
-  seed: 0
+  env_mix: null
+  seed: 1
   device: cpu
   torch_threads: 1
   normalize_obs: true
@@ -95,4 +106,4 @@ train:
   checkpoint_freq: 250000
   keep_replay_buffers: 1
   log_interval: 1
-  progress_bar: true
+  progress_bar: false
