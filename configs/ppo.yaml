@@ -16,11 +16,15 @@ obs:                          # what the network sees; the same pipeline runs at
   filter_accel_sigma_mps2: 5.0e-7
   filter_bias_walk_mps2: 1.0e-7
   filter_natural_accel: true
+  ivec_sun: false             # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
   accel_unit: null            # null: thrust fraction of the flown spacecraft; next-ets or m/s^2: an acceleration
   power: 1.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
+  axis_scale: [1.0, 1.0, 1.0]   # R, S, W components times these, each in [0, 1] (0 removes an axis)
+  w_phase: 0.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
+                              # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off)
 algo:                         # any keyword of SB3's PPO (the run's config.yaml lists them all); shown: ours
   name: ppo
   policy: MlpPolicy

@@ -40,7 +40,12 @@ def _f_over_m(name: str) -> float:
     ({"power": 0.5}, r"power must be a number in \[1, 10\].*got 0.5"),
     ({"power": "cubic"}, r"power must be a number >= 1, got 'cubic'"),
     ({"power": float("nan")}, r"power must be a number in \[1, 10\].*nan"),
-    ({"dead_zone": 0.1}, r"unknown act key\(s\) \['dead_zone'\]; valid keys: \['accel_unit', 'deadzone', "),
+    ({"axis_scale": [0.0, 0.5]}, r"axis_scale must be a list of 3 numbers in \[0, 1\].*got \[0.0, 0.5\]"),
+    ({"axis_scale": [0.0, 1.5, 1.0]}, r"axis_scale must be .*got \[0.0, 1.5, 1.0\]"),
+    ({"axis_scale": [0.0, 0.0, 0.0]}, r"axis_scale must be .*not all 0.*got \[0.0, 0.0, 0.0\]"),
+    ({"axis_scale": [float("nan"), 1.0, 1.0]}, r"axis_scale must be .*got \[nan, 1.0, 1.0\]"),
+    ({"axis_scale": "RSW"}, r"axis_scale must be .*got 'RSW'"),
+    ({"dead_zone": 0.1}, r"unknown act key\(s\) \['dead_zone'\]; valid keys: \['accel_unit', 'axis_scale', 'deadzone', "),
 ])
 def test_bad_act_settings_name_the_value(raw, message):
     with pytest.raises(ValueError, match=message):
@@ -51,7 +56,8 @@ def test_run_config_act_section_validated_and_saved():
     cfg = load_run_config(None, sets=["act.deadzone=0.25", "act.accel_unit=next-ets"])
     assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets")
     d = cfg.to_dict()
-    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 1.0}
+    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 1.0,
+                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 0.0}
     assert RunConfig.from_dict(d) == cfg
     assert load_run_config(None).act == ActConfig()  # the shipped default: the env action unchanged
     assert ActConfig(accel_unit="1.5e-5").accel_unit == 1.5e-5  # YAML may give a number as a string
@@ -89,6 +95,18 @@ def test_power_math():
         thrust = ActTransform(NEXT_ETS, ActConfig(power=p)).to_env(np.c_[0 * theta, 0 * theta, np.cos(theta)])[:, 2]
         eff = np.trapezoid(thrust * np.cos(theta), theta) / np.trapezoid(thrust, theta)
         assert eff == pytest.approx(expect, rel=1e-6)
+
+
+def test_axis_scale_math():
+    """Each component times its axis scale, after the dead zone and the power, and before the acceleration unit."""
+    a = np.array([[0.6, -0.6, 0.6], [-1.0, 1.0, -3.0]])
+    t = ActTransform(NEXT_ETS, ActConfig(axis_scale=[0, 0.25, 1]))
+    assert not t.identity
+    np.testing.assert_allclose(t.to_env(a), [[0.0, -0.15, 0.6], [0.0, 0.25, -1.0]], rtol=1e-12)
+    both = ActTransform(EUTELSAT, ActConfig(deadzone=0.2, power=2, axis_scale=[0.5, 0.5, 1], accel_unit="next-ets"))
+    dz_pow = np.array([[0.25, -0.25, 0.25]])  # (0.6 - 0.2) / 0.8 = 0.5, squared
+    np.testing.assert_allclose(both.to_env(a[:1]), dz_pow * [0.5, 0.5, 1.0] * both.scale, rtol=1e-12)
+    assert ActTransform(NEXT_ETS, ActConfig(axis_scale=(1, 1, 1))).identity
 
 
 def test_acceleration_unit_is_the_same_acceleration_on_every_spacecraft():
@@ -136,15 +154,20 @@ def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
     Eutelsat's F/m0, and its actions are the transform of the network's."""
     res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
                           "act", "--set", "act.deadzone=0.3", "--set", "act.accel_unit=next-ets",
-                          "--set", "act.power=2", "--set", "algo.learning_rate=lin_3e-4"],
+                          "--set", "act.power=2", "--set", "act.axis_scale=[0,0.5,1]", "--set", "act.w_phase=4",
+                          "--set", "obs.ivec_sun=true", "--set", "algo.learning_rate=lin_3e-4"],
                          cwd=REPO, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout + res.stderr
     run = tmp_path / "act"
     saved = yaml.safe_load((run / "config.yaml").read_text())
-    assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0}
+    assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
+                            "axis_scale": [0.0, 0.5, 1.0], "w_phase": 4.0}
+    assert saved["obs"]["ivec_sun"] is True
     assert saved["algo"]["learning_rate"] == "lin_0.0003"
     home = load_rl_policy(run)
-    assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets", power=2) and home.pipeline.act.scale == 1.0
+    assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets", power=2, axis_scale=(0, 0.5, 1),
+                                        w_phase=4)
+    assert home.pipeline.act.scale == 1.0 and home.pipeline.names[-2:] == ("ivec_sun_x", "ivec_sun_y")
     # the linear schedule went through SB3's save and load: 3e-4 at the start, 0 at the end
     assert home.model.lr_schedule(1.0) == pytest.approx(3e-4) and home.model.lr_schedule(0.0) == 0.0
     away = load_rl_policy(run, scenario=EUTELSAT.with_overrides(station_lon_deg=-115.0))
@@ -157,8 +180,9 @@ def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
         a, state = away.predict(obs)
         x, _ = away.network_input(obs[None], away.initial_state(1) if _ == 0 else prev_state)
         raw, _ = away.model.predict(x, deterministic=True)
-        np.testing.assert_allclose(a, away.pipeline.act.to_env(raw)[0], rtol=1e-6)
+        np.testing.assert_allclose(a, away.pipeline.act.to_env(raw, obs[None])[0], rtol=1e-6)
         assert np.all(np.abs(a) <= away.pipeline.act.scale + 1e-7)  # at most Next-ETS's acceleration
+        assert a[0] == 0.0  # w_phase: no radial thrust
         prev_state = state[None]
         obs, *_ = env.step(a)
     # evaluate.py flies it through the registry (scenario rebuild) without error

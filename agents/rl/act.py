@@ -18,7 +18,14 @@ acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
    change, cos³ θ 88.4 %, cos⁵ θ 92.0 % (the ratios ∫cos^(p+1) / ∫cos^p over the half orbit; Wallis integrals).
    A dead zone does the same by cutting the low part off, but leaves a flat region where the policy gradient of
    the thrust is zero; the power keeps a gradient everywhere except at a = 0.
-3. ``accel_unit`` (default ``null``: the flown spacecraft's own maximum thrust, the env's unit): the network action
+3. ``axis_scale`` [s_R, s_S, s_W] (default [1, 1, 1]: off), per component after the power: the action's R, S, W
+   components are multiplied by s_R, s_S, s_W, each in [0, 1]: the largest thrust the agent may command along that
+   axis, as a fraction of the full scale. 0 removes an axis (radial thrust is not needed to keep a GEO window: the
+   longitude is held with along-track thrust, the latitude with cross-track). A small s on an axis that needs little
+   ΔV (the E–W job is ~2–4 m/s/yr of ~50) makes the network's output noise along it cost little, where at s = 1 a
+   1 % wobble of a throttle policy spends as much along S as along W (measured: the released PPO of 2026-12-19
+   spent 22.7 m/s/yr along R and S, `scripts/thrust_phase.py`).
+4. ``accel_unit`` (default ``null``: the flown spacecraft's own maximum thrust, the env's unit): the network action
    1 means this ACCELERATION — a spacecraft preset name (its F/m₀, e.g. ``next-ets``: 0.075 N / 4 500 kg =
    1.67e-5 m/s²) or a number in m/s². The env action is then ``a · accel_unit / (F/m₀)`` of the spacecraft of the
    scenario flown (its norm clipped to 1 by the env, as every action), so one agent commands the same acceleration
@@ -28,7 +35,19 @@ acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
    spacecraft) are divided by ``accel_unit / (F/m₀)``. With the training spacecraft's own F/m₀ (e.g.
    ``accel_unit: next-ets`` for a Next-ETS training) training is unchanged: only other spacecraft see a difference.
 
-All three also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
+5. ``w_phase`` k (default 0: off; else 1 ≤ k ≤ 20): the cross-track thrust is an ARC at the orbit phase the agent
+   chooses, instead of a throttle it must modulate itself. The network's R and W components become the 2-vector
+   w = (a_W, a_R): the direction in which to move the inclination vector in the Sun frame (the ``obs.ivec_sun``
+   entries, :mod:`agents.rl.obs`); the env's radial thrust is 0. Per step, with ψ = l − α☉ the satellite's right
+   ascension from the Sun's (from obs[8:10]), the cross-track thrust is ``A·sign(c)·|c|^k``, c = cos(ψ − ψ_w),
+   ψ_w the direction of w, and A = |w| (≤ 1) through the dead zone and the power. A cross-track Δv at ψ moves the
+   inclination vector along (cos ψ, sin ψ) (Gauss's equation for i and Ω), so over an orbit the thrust moves it
+   along w, +W around ψ_w and −W half an orbit later, and the N–S efficiency of the profile is the Wallis ratio
+   ∫|cos|^(k+1) / ∫|cos|^k: 78.5 % at k = 1, 88.4 % at 3, 94.3 % at 10 (``test_w_phase_math``). w changes at the
+   Sun's rate (1°/day) and the drift's, not once per orbit, so the policy is near a linear map of ``ivec_sun``.
+   Needs the step's observation (``to_env(actions, obs)``).
+
+All five also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
 acceleration is ``|a|·F/m``, the quantity scaled.
 """
 from __future__ import annotations
@@ -40,6 +59,9 @@ import numpy as np
 
 from geosk_env.config import GeoSKConfig, dataclass_from_mapping
 from geosk_env.dynamics.propagator import SPACECRAFT_PRESETS
+from geosk_env.observe import OBS_DIM, OBS_SUN
+
+SOLAR_DAY_S = 86400.0  # ψ = l − α☉ of a geostationary satellite turns once per solar day
 
 
 def accel_of_preset(name: str) -> float:
@@ -59,6 +81,8 @@ class ActConfig:
     deadzone_rescale: bool = True  # false: above the dead zone a is kept (the smallest thrust is then deadzone)
     accel_unit: Any = None       # None: thrust fraction of the flown spacecraft; preset name or m/s^2: acceleration
     power: float = 1.0           # per component sign(a)|a|^power after the dead zone (1: off)
+    axis_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)  # R, S, W components times these, each in [0, 1]
+    w_phase: float = 0.0         # k > 0: cross-track arcs A·sign(c)|c|^k at the phase the agent picks (0: off)
 
     def __post_init__(self):
         d = self.deadzone
@@ -83,6 +107,25 @@ class ActConfig:
             raise ValueError(f"act power must be a number in [1, 10] (1: off; above 10 almost every action coasts), "
                              f"got {self.power!r}")
         object.__setattr__(self, "power", float(p))
+        ax = self.axis_scale
+        bad = f"act axis_scale must be a list of 3 numbers in [0, 1] (R, S, W; not all 0), got {ax!r}"
+        if isinstance(ax, (str, bytes)) or not hasattr(ax, "__len__") or len(ax) != 3:
+            raise ValueError(bad)
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in ax):
+            raise ValueError(bad)
+        ax = tuple(float(v) for v in ax)
+        if not all(0.0 <= v <= 1.0 for v in ax) or max(ax) == 0.0:  # also rejects nan
+            raise ValueError(bad)
+        object.__setattr__(self, "axis_scale", ax)
+        k = self.w_phase
+        if isinstance(k, str):
+            try:
+                k = float(k)
+            except ValueError:
+                raise ValueError(f"act w_phase must be 0 (off) or a number in [1, 20], got {self.w_phase!r}") from None
+        if isinstance(k, bool) or not isinstance(k, (int, float)) or not (k == 0.0 or 1.0 <= k <= 20.0):
+            raise ValueError(f"act w_phase must be 0 (off) or a number in [1, 20], got {self.w_phase!r}")
+        object.__setattr__(self, "w_phase", float(k))
         u = self.accel_unit
         if u is None:
             return
@@ -108,7 +151,9 @@ class ActConfig:
         return dataclass_from_mapping(cls, dict(data) if isinstance(data, Mapping) else data, "act")
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        d = asdict(self)
+        d["axis_scale"] = list(self.axis_scale)
+        return d
 
 
 class ActTransform:
@@ -121,17 +166,40 @@ class ActTransform:
         unit = self.config.accel_unit_mps2
         # env action per network action: 1 if the unit is the spacecraft's own F/m0
         self.scale = 1.0 if unit is None else unit / self.spacecraft_accel_mps2
-        self.identity = self.config.deadzone == 0.0 and self.scale == 1.0 and self.config.power == 1.0
+        self.axis_scale = np.asarray(self.config.axis_scale, dtype=np.float64)
+        # w_phase: ψ = l − α☉ advances by 2π per solar day; the arc is placed by its value at mid-step
+        half_step = np.pi * float(env_config.control_interval_s) / SOLAR_DAY_S
+        self._mid_rot = (np.cos(half_step), np.sin(half_step))
+        self.identity = (self.config.deadzone == 0.0 and self.scale == 1.0 and self.config.power == 1.0
+                         and bool(np.all(self.axis_scale == 1.0)) and self.config.w_phase == 0.0)
 
-    def to_env(self, actions: np.ndarray) -> np.ndarray:
+    def to_env(self, actions: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
         """Network actions (N, 3) (clipped to [-1, 1] as SB3 does) → env actions (N, 3), in the input's float dtype
-        (float32 from SB3; the identity then passes SB3's actions to the env unchanged, bit for bit)."""
+        (float32 from SB3; the identity then passes SB3's actions to the env unchanged, bit for bit). ``obs``: the
+        env observations (N, 19) the actions answer, needed with ``w_phase`` (the Sun's direction)."""
         arr = np.asarray(actions)
         dtype = arr.dtype if np.issubdtype(arr.dtype, np.floating) else np.float32
         a = np.clip(arr.reshape(-1, 3), -1.0, 1.0)
         if self.identity:
             return a.astype(dtype, copy=False)
         a = a.astype(np.float64)
+        k = self.config.w_phase
+        if k > 0.0:
+            if obs is None:
+                raise ValueError("act w_phase needs the step's observation: to_env(actions, obs)")
+            obs = np.asarray(obs, dtype=np.float64).reshape(-1, OBS_DIM)
+            if len(obs) != len(a):
+                raise ValueError(f"act w_phase: {len(a)} actions but {len(obs)} observations")
+            w_x, w_y = a[:, 2], a[:, 0]
+            amp = np.minimum(np.hypot(w_x, w_y), 1.0)
+            sun_r, sun_s = obs[:, OBS_SUN.start], obs[:, OBS_SUN.start + 1]
+            h = np.hypot(sun_r, sun_s) * np.maximum(np.hypot(w_x, w_y), 1e-300)
+            # cos(psi - psi_w), psi = l - alpha_sun = -theta: (cos psi, sin psi) = (sun_R, -sun_S) / |.|, then
+            # advanced by half a step
+            cr, sr = self._mid_rot
+            cos_psi, sin_psi = sun_r * cr + sun_s * sr, sun_r * sr - sun_s * cr
+            c = (w_x * cos_psi + w_y * sin_psi) / h
+            a = np.stack([np.zeros_like(amp), a[:, 1], amp], axis=1)  # R: 0; W: the amplitude, shaped below
         d = self.config.deadzone
         if d > 0.0 and self.config.deadzone_rescale:
             a = np.sign(a) * np.maximum(np.abs(a) - d, 0.0) / (1.0 - d)
@@ -139,7 +207,9 @@ class ActTransform:
             a = np.where(np.abs(a) > d, a, 0.0)
         if self.config.power != 1.0:
             a = np.sign(a) * np.abs(a) ** self.config.power
-        return (a * self.scale).astype(dtype)
+        if k > 0.0:
+            a[:, 2] *= np.sign(c) * np.abs(c) ** k
+        return (a * (self.axis_scale * self.scale)).astype(dtype)
 
     def obs_to_agent(self, x: np.ndarray, thrust_idx: np.ndarray) -> np.ndarray:
         """Network input entries ``thrust_idx`` (in units of the flown spacecraft's F/m₀) → the agent's unit."""

@@ -17,12 +17,22 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    :class:`agents.policies.nav.NavFilter`, shared with the classical baselines' ``+nav`` variants
    (:class:`agents.policies.nav.NavFilteredPolicy`); the RL pipeline needs ``action_frame="RSW"`` (it has no clock
    to rotate an inertial thrust direction: training draws the start epochs).
-2. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
+2. inclination vector in the Sun frame (``ivec_sun: true``, default false): two entries appended (after the bias),
+   ``ivec_sun_x, ivec_sun_y`` = i·(cos(Ω − α☉), sin(Ω − α☉)) / the latitude half-width [rad], the satellite's
+   inclination vector relative to the Sun's right ascension α☉, from the (filtered) cross-track position z and
+   velocity ż and the Sun's direction in the station frame (obs[8:10]): with the argument of latitude u,
+   z = r·i·sin u and ż = r·n·i·cos u, so (p, q) = (z / r, ż / (r·n)) = i·(sin u, cos u) and, with θ = α☉ − l the
+   Sun's azimuth in the station frame, Ω − α☉ = −(θ + u) (Soop, *Handbook of Geostationary Orbits*, §3.3: the
+   inclination vector). Unlike z and ż, which turn once a day, it moves at the rate of the lunisolar drift
+   (~0.9°/yr) and the Sun (1°/day): the quantity the N–S control changes, and with ``act.w_phase`` the action is
+   in the same frame, so that the N–S policy can be a linear map (:mod:`agents.rl.act`).
+3. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any, Mapping
 
@@ -32,13 +42,16 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from geosk_env.config import GeoSKConfig, dataclass_from_mapping
 from geosk_env.dynamics.checks import check_number
-from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, VEL_SCALE_MPS
+from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SUN, VEL_SCALE_MPS
 
+from ..policies.base import position_scale_m
 from ..policies.nav import NavConfig, NavFilter
+from ..policies.relmotion import OMEGA_STATION
 from .act import ActConfig, ActTransform
 
 FILTERS = ("none", "kalman")
 BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
+IVEC_NAMES = ("ivec_sun_x", "ivec_sun_y")     # appended with ivec_sun: true
 
 
 @dataclass(frozen=True)
@@ -51,8 +64,11 @@ class ObsConfig:
     filter_accel_sigma_mps2: float = NavConfig.filter_accel_sigma_mps2  # process noise: white accel., 1σ per axis
     filter_bias_walk_mps2: float = NavConfig.filter_bias_walk_mps2      # bias random walk per control step, 1σ
     filter_natural_accel: bool = NavConfig.filter_natural_accel         # feed the modelled station-point accel.
+    ivec_sun: bool = False                          # append the inclination vector in the Sun frame (2 entries)
 
     def __post_init__(self):
+        if not isinstance(self.ivec_sun, bool):
+            raise ValueError(f"obs ivec_sun must be true or false, got {self.ivec_sun!r}")
         if self.filter not in FILTERS:
             raise ValueError(f"unknown obs filter {self.filter!r}; valid: {list(FILTERS)}")
         mask = (self.mask,) if isinstance(self.mask, str) else self.mask
@@ -71,7 +87,7 @@ class ObsConfig:
     @property
     def output_names(self) -> tuple[str, ...]:
         """Names of the network input entries, in order."""
-        return OBS_NAMES + (BIAS_NAMES if self.filter == "kalman" else ())
+        return OBS_NAMES + (BIAS_NAMES if self.filter == "kalman" else ()) + (IVEC_NAMES if self.ivec_sun else ())
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "ObsConfig":
@@ -105,13 +121,16 @@ class ObsPipeline:
         self.filter = NavFilter(env_config, obs_config) if obs_config.filter == "kalman" else None
         self.mask_idx = np.array([self.names.index(m) for m in obs_config.mask], dtype=int)
         self.state_dim = NavFilter.STATE_DIM if self.filter is not None else 0
+        self.pos_scale_m = position_scale_m(env_config)
+        self.station_radius_m = float(env_config.station_radius_m)
+        self.ivec_scale_rad = math.radians(env_config.window.lat_halfwidth_deg)
 
     def observation_space(self) -> spaces.Box:
         """The network input space (what the trained model's ``observation_space`` must equal)."""
         low, high = OBS_LOW.astype(np.float32), OBS_HIGH.astype(np.float32)
-        if self.filter is not None:
-            low = np.concatenate([low, np.full(3, -1e4, np.float32)])
-            high = np.concatenate([high, np.full(3, 1e4, np.float32)])
+        n_extra = (3 if self.filter is not None else 0) + (len(IVEC_NAMES) if self.obs_config.ivec_sun else 0)
+        low = np.concatenate([low, np.full(n_extra, -1e4, np.float32)])
+        high = np.concatenate([high, np.full(n_extra, 1e4, np.float32)])
         return spaces.Box(low, high, (len(self.names),), np.float32)
 
     def initial_state(self, n: int) -> np.ndarray:
@@ -126,11 +145,33 @@ class ObsPipeline:
             out = np.concatenate([obs, z[:, 6:9] / self.filter.accel_unit], axis=1)
             out[:, 0:3] = z[:, 0:3] / self.filter.pos_scale_m
             out[:, 3:6] = z[:, 3:6] / VEL_SCALE_MPS
+            z_w_m, zdot_w_mps = z[:, 2], z[:, 5]
         else:
             out = out.copy()
+            z_w_m, zdot_w_mps = obs[:, 2] * self.pos_scale_m, obs[:, 5] * VEL_SCALE_MPS
+        if self.obs_config.ivec_sun:
+            out = np.concatenate([out, self.ivec_sun(z_w_m, zdot_w_mps, obs) / self.ivec_scale_rad], axis=1)
         out = self.act.obs_to_agent(out, self.thrust_idx)
         out[:, self.mask_idx] = 0.0
         return out.astype(np.float32), state
+
+
+    def ivec_sun(self, z_w_m: np.ndarray, zdot_w_mps: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """(N, 2) inclination vector i·(cos(Ω − α☉), sin(Ω − α☉)) [rad] from the cross-track position and velocity
+        (station frame) and the Sun's direction in the station frame (module docstring, item 2)."""
+        p = z_w_m / self.station_radius_m                       # i sin u
+        q = zdot_w_mps / (self.station_radius_m * OMEGA_STATION)  # i cos u
+        cos_t, sin_t = sun_azimuth(obs)                          # θ = α☉ − l
+        # Ω − α☉ = −(θ + u): i cos(θ + u) = q cos θ − p sin θ, i sin(θ + u) = q sin θ + p cos θ
+        return np.stack([q * cos_t - p * sin_t, -(q * sin_t + p * cos_t)], axis=1)
+
+
+def sun_azimuth(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cos θ, sin θ) of the Sun's azimuth θ = α☉ − l in the station frame, from obs[OBS_SUN] (R, S components;
+    normalised, so the Sun's declination drops out)."""
+    sun_r, sun_s = obs[:, OBS_SUN.start], obs[:, OBS_SUN.start + 1]
+    h = np.hypot(sun_r, sun_s)
+    return sun_r / h, sun_s / h
 
 
 class GeoSKObsVecEnv(VecEnvWrapper):
@@ -145,21 +186,24 @@ class GeoSKObsVecEnv(VecEnvWrapper):
         self.pipeline = pipeline
         self.reset_seed = reset_seed
         self._state = pipeline.initial_state(self.num_envs)
+        self._obs: np.ndarray | None = None  # the env observations the next actions answer (act.w_phase)
 
     def step_async(self, actions: np.ndarray) -> None:
         # the network's actions through the run's act transform (dead zone, acceleration unit): the env plays these
-        self.venv.step_async(self.pipeline.act.to_env(actions))
+        self.venv.step_async(self.pipeline.act.to_env(actions, self._obs))
 
     def reset(self) -> np.ndarray:
         if self.reset_seed is not None:
             self.venv.seed(self.reset_seed)
         obs = self.venv.reset()
+        self._obs = np.asarray(obs)
         self._state = self.pipeline.initial_state(self.num_envs)
         out, self._state = self.pipeline.transform(obs, self._state)
         return out
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
+        self._obs = np.asarray(obs)
         done_idx = np.flatnonzero(dones)
         for i in done_idx:  # the last observation of an episode goes through the filter of that episode
             term = np.asarray(infos[i]["terminal_observation"]).reshape(1, OBS_DIM)

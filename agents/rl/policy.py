@@ -118,7 +118,7 @@ class RLPolicy(Policy):
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x, state = self.network_input(obs, state)
         actions = self._network_actions(x)
-        actions = self.pipeline.act.to_env(np.asarray(actions, dtype=np.float32))  # the training's act transform
+        actions = self.pipeline.act.to_env(np.asarray(actions, dtype=np.float32), obs)  # the training's act transform
         return actions.astype(np.float32, copy=False), state
 
 

@@ -1,0 +1,134 @@
+"""obs.ivec_sun and act.w_phase: the inclination vector in the Sun frame, and cross-track arcs that move it along
+the direction the agent picks — checked against the propagator (two-body, noise-free fixes), not against each other
+alone: coasting leaves the measured vector fixed at the injected inclination, and arcs move it along the command."""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import geosk_env  # noqa: F401  (registers GeoSK-v0)
+from agents.rl.act import ActConfig, ActTransform
+from agents.rl.obs import IVEC_NAMES, ObsConfig, ObsPipeline
+from agents.policies.relmotion import OMEGA_STATION
+from geosk_env.config import GeoSKConfig
+from geosk_env.observe import OBS_DIM, OBS_SUN
+
+ZERO_NOISE = {k: 0.0 for k in ("radial_m", "along_m", "cross_m", "radial_mps", "along_mps", "cross_mps")}
+
+
+def _env_config(**kw) -> GeoSKConfig:
+    base = dict(force_model="two-body", gps_noise=ZERO_NOISE, episode_days=3.0, terminate_on_exit=False)
+    base.update(kw)
+    return GeoSKConfig(**base)
+
+
+def _wallis(k: float) -> float:
+    """∫|cos|^(k+1) / ∫|cos|^k over a period: the N–S efficiency of a |cos|^k arc profile."""
+    psi = np.linspace(0.0, 2 * np.pi, 400_001)
+    return np.trapezoid(np.abs(np.cos(psi)) ** (k + 1), psi) / np.trapezoid(np.abs(np.cos(psi)) ** k, psi)
+
+
+@pytest.mark.parametrize("raw, message", [
+    ({"w_phase": 0.5}, r"w_phase must be 0 \(off\) or a number in \[1, 20\], got 0.5"),
+    ({"w_phase": 25}, r"w_phase must be .*got 25"),
+    ({"w_phase": "arc"}, r"w_phase must be .*got 'arc'"),
+    ({"w_phase": float("nan")}, r"w_phase must be .*got nan"),
+])
+def test_bad_w_phase_names_the_value(raw, message):
+    with pytest.raises(ValueError, match=message):
+        ActConfig.from_dict(raw)
+
+
+def test_bad_ivec_sun_names_the_value():
+    with pytest.raises(ValueError, match=r"obs ivec_sun must be true or false, got 'yes'"):
+        ObsConfig.from_dict({"ivec_sun": "yes"})
+
+
+def test_w_phase_needs_the_observation():
+    t = ActTransform(_env_config(), ActConfig(w_phase=4))
+    with pytest.raises(ValueError, match=r"w_phase needs the step's observation"):
+        t.to_env(np.zeros((1, 3)))
+    with pytest.raises(ValueError, match=r"2 actions but 1 observations"):
+        t.to_env(np.zeros((2, 3)), np.zeros((1, OBS_DIM)))
+
+
+@pytest.mark.parametrize("k", [1.0, 3.0, 10.0])
+def test_w_phase_math(k):
+    """Over one orbit (the Sun fixed), the arcs' Δv moves the inclination vector along w, with the Wallis
+    efficiency; R is 0, S passes as a throttle, and the peak thrust is |w| (clipped to 1)."""
+    psi = np.linspace(0.0, 2 * np.pi, 20_001)[:-1]  # ψ = l − α☉ = −θ
+    obs = np.zeros((len(psi), OBS_DIM))
+    obs[:, OBS_SUN.start] = np.cos(psi) * 0.92  # a declination of 23°: only the direction counts
+    obs[:, OBS_SUN.start + 1] = -np.sin(psi) * 0.92
+    psi_w = 2.0
+    w = 0.7 * np.array([np.cos(psi_w), np.sin(psi_w)])
+    net = np.tile([w[1], 0.3, w[0]], (len(psi), 1))  # (R slot = w_y, S, W slot = w_x)
+    env_a = ActTransform(_env_config(), ActConfig(w_phase=k)).to_env(net, obs)
+    assert np.all(env_a[:, 0] == 0.0) and np.allclose(env_a[:, 1], 0.3)
+    a_w = env_a[:, 2]
+    assert np.max(np.abs(a_w)) == pytest.approx(0.7, rel=1e-6)
+    mid = psi + np.pi * 1800.0 / 86400.0  # the arc is placed by ψ at mid-step: half a 1 800-s step later
+    move = np.array([np.sum(a_w * np.cos(mid)), np.sum(a_w * np.sin(mid))])
+    assert np.arctan2(move[1], move[0]) == pytest.approx(psi_w, abs=1e-9)
+    assert np.hypot(*move) / np.sum(np.abs(a_w)) == pytest.approx(_wallis(k), rel=1e-6)
+    assert _wallis(1.0) == pytest.approx(np.pi / 4, rel=1e-6) and _wallis(10.0) > 0.94
+    # |w| > 1 is clipped to full thrust; power and dead zone shape the amplitude
+    at_peak = obs[:1].copy()  # ψ = -(half a step): c = 1 at mid-step
+    at_peak[0, OBS_SUN.start:OBS_SUN.start + 2] = [np.cos(mid[0] - psi[0]), np.sin(mid[0] - psi[0])]
+    big = ActTransform(_env_config(), ActConfig(w_phase=k)).to_env(np.array([[0.0, 0.0, 3.0]]), at_peak)
+    assert big[0, 2] == pytest.approx(1.0)
+    shaped = ActTransform(_env_config(), ActConfig(w_phase=k, deadzone=0.2, power=2)).to_env(
+        np.array([[0.0, 0.0, 0.6]]), at_peak)
+    assert shaped[0, 2] == pytest.approx(0.25)
+
+
+def test_ivec_sun_measures_the_injected_inclination_and_holds_still_while_coasting():
+    """A cross-track injection velocity δv_W at the station gives i = δv_W / (r·n) with the node at the station:
+    the measured vector has that length all day while z and ż turn once a day (two-body: only the Sun moves it)."""
+    dv_w = 3.0
+    cfg = _env_config(injection="offset", injection_offset=[0.0, 0.0, 0.0, 0.0, 0.0, dv_w])
+    pipe = ObsPipeline(cfg, ObsConfig(filter="none", ivec_sun=True))
+    assert pipe.names[-2:] == IVEC_NAMES and pipe.observation_space().shape == (len(pipe.names),)
+    env = gym.make("GeoSK-v0", config=cfg)
+    obs, _ = env.reset(seed=0)
+    i_expect_rad = dv_w / (cfg.station_radius_m * OMEGA_STATION)
+    scale_rad = np.radians(cfg.window.lat_halfwidth_deg)
+    vecs, zs = [], []
+    for _ in range(48):  # one day of 1 800-s steps
+        x, _ = pipe.transform(obs, pipe.initial_state(1))
+        vecs.append(x[0, -2:] * scale_rad)
+        zs.append(obs[2])
+        obs, *_ = env.step(np.zeros(3, np.float32))
+    vecs = np.array(vecs)
+    # |i| within 0.5 %: the two-body orbit at the station radius is not exactly circular-synchronous (the
+    # injected 3 m/s also changes the speed by 1e-3 relative); and the direction within 1.5° over the day (the Sun
+    # moves ~1°/day against the inertial node)
+    np.testing.assert_allclose(np.hypot(vecs[:, 0], vecs[:, 1]), i_expect_rad, rtol=5e-3)
+    ang = np.unwrap(np.arctan2(vecs[:, 1], vecs[:, 0]))
+    assert np.ptp(ang) < np.radians(1.5)
+    assert np.ptp(zs) > 1.0  # while z itself swings by ±i·r: ±0.056° in units of 0.1° of longitude
+
+
+def test_w_phase_arcs_move_the_measured_vector_along_the_command():
+    """Flown on the propagator for two days with a fixed command w, the measured inclination vector moves along w
+    (within 3°: the Sun turns 2° in two days) by η·Σ|δv_W| / (r·n) with η the Wallis ratio (within 3 %)."""
+    k = 4.0
+    cfg = _env_config(injection="none")
+    pipe = ObsPipeline(cfg, ObsConfig(filter="none", ivec_sun=True), ActConfig(w_phase=k))
+    env = gym.make("GeoSK-v0", config=cfg)
+    obs, info = env.reset(seed=0)
+    psi_w = -1.0
+    net = np.array([np.sin(psi_w), 0.0, np.cos(psi_w)])  # (w_y, S, w_x), |w| = 1
+    start, _ = pipe.transform(obs, pipe.initial_state(1))
+    dv_w_abs = 0.0
+    for _ in range(96):
+        a = pipe.act.to_env(net[None], obs[None])[0].astype(np.float32)
+        obs, _, _, _, info = env.step(a)
+        dv_w_abs += abs(a[2]) * info["dv_mps"] / max(np.linalg.norm(a), 1e-12)
+    end, _ = pipe.transform(obs, pipe.initial_state(1))
+    scale_rad = np.radians(cfg.window.lat_halfwidth_deg)
+    move = (end[0, -2:] - start[0, -2:]) * scale_rad
+    assert abs(np.angle(np.exp(1j * (np.arctan2(move[1], move[0]) - psi_w)))) < np.radians(3.0)
+    expect = _wallis(k) * dv_w_abs / (cfg.station_radius_m * OMEGA_STATION)
+    assert np.hypot(*move) == pytest.approx(expect, rel=0.03)
