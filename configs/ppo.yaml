@@ -17,6 +17,7 @@ obs:                          # what the network sees; the same pipeline runs at
   filter_bias_walk_mps2: 1.0e-7
   filter_natural_accel: true
   ivec_sun: false             # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
+  evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries)
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)

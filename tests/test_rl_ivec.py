@@ -1,5 +1,5 @@
-"""obs.ivec_sun and act.w_phase: the inclination vector in the Sun frame, and cross-track arcs that move it along
-the direction the agent picks — checked against the propagator (two-body, noise-free fixes), not against each other
+"""obs.ivec_sun, obs.evec_sun and act.w_phase: the inclination and eccentricity vectors in the Sun frame, and
+cross-track arcs that move the inclination vector along the direction the agent picks — checked against the propagator (two-body, noise-free fixes), not against each other
 alone: coasting leaves the measured vector fixed at the injected inclination, and arcs move it along the command."""
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 
 import geosk_env  # noqa: F401  (registers GeoSK-v0)
 from agents.rl.act import ActConfig, ActTransform
-from agents.rl.obs import IVEC_NAMES, ObsConfig, ObsPipeline
-from agents.policies.relmotion import OMEGA_STATION
+from agents.rl.obs import EVEC_NAMES, IVEC_NAMES, ObsConfig, ObsPipeline
+from agents.policies.relmotion import GM_EARTH_EGM96, OMEGA_STATION
 from geosk_env.config import GeoSKConfig
 from geosk_env.observe import OBS_DIM, OBS_SUN
 
@@ -40,9 +40,10 @@ def test_bad_w_phase_names_the_value(raw, message):
         ActConfig.from_dict(raw)
 
 
-def test_bad_ivec_sun_names_the_value():
-    with pytest.raises(ValueError, match=r"obs ivec_sun must be true or false, got 'yes'"):
-        ObsConfig.from_dict({"ivec_sun": "yes"})
+@pytest.mark.parametrize("name", ["ivec_sun", "evec_sun"])
+def test_bad_vec_sun_names_the_value(name):
+    with pytest.raises(ValueError, match=rf"obs {name} must be true or false, got 'yes'"):
+        ObsConfig.from_dict({name: "yes"})
 
 
 def test_w_phase_needs_the_observation():
@@ -132,3 +133,58 @@ def test_w_phase_arcs_move_the_measured_vector_along_the_command():
     assert abs(np.angle(np.exp(1j * (np.arctan2(move[1], move[0]) - psi_w)))) < np.radians(3.0)
     expect = _wallis(k) * dv_w_abs / (cfg.station_radius_m * OMEGA_STATION)
     assert np.hypot(*move) == pytest.approx(expect, rel=0.03)
+
+
+def test_evec_sun_measures_the_injected_eccentricity_and_holds_still_while_coasting():
+    """The injected state (the station point moving at ω·r plus δv_R radially) has the Keplerian eccentricity
+    e = |(r·v_T²/μ − 1, r·v_T·v_R/μ)| — δv_R / v and the station point's speed excess over the circular speed at
+    its radius (it lies 1.6 km above the two-body synchronous orbit): the measured vector has that length all day
+    (two-body; through the env's inertial-difference velocity, converted to the rotating frame, no filter)."""
+    dv_r = 0.5
+    cfg = _env_config(injection="offset", injection_offset=[0.0, 0.0, 0.0, dv_r, 0.0, 0.0])
+    pipe = ObsPipeline(cfg, ObsConfig(filter="none", ivec_sun=True, evec_sun=True))
+    assert pipe.names[-4:] == IVEC_NAMES + EVEC_NAMES
+    env = gym.make("GeoSK-v0", config=cfg)
+    obs, _ = env.reset(seed=0)
+    v = cfg.station_radius_m * OMEGA_STATION
+    scale = np.radians(cfg.window.lon_halfwidth_deg) / 2.0
+    vecs, xs = [], []
+    for _ in range(48):
+        x, _ = pipe.transform(obs, pipe.initial_state(1))
+        vecs.append(x[0, -2:] * scale)
+        xs.append(obs[0])
+        obs, *_ = env.step(np.zeros(3, np.float32))
+    vecs = np.array(vecs)
+    r = cfg.station_radius_m
+    e_kepler = np.hypot(r * v ** 2 / GM_EARTH_EGM96 - 1.0, r * v * dv_r / GM_EARTH_EGM96)
+    assert e_kepler == pytest.approx(1.97e-4, rel=0.01)  # against dv_r / v = 1.63e-4
+    # within 0.5 %: the CW model is linear and the satellite drifts 15 km/day along-track; the curvature term
+    # y²/(2a) is corrected (without it the error is 1.7 % at 60 km), the rest is of higher order
+    np.testing.assert_allclose(np.hypot(vecs[:, 0], vecs[:, 1]), e_kepler, rtol=5e-3)
+    assert np.ptp(np.unwrap(np.arctan2(vecs[:, 1], vecs[:, 0]))) < np.radians(2.0)
+    assert np.ptp(xs) > 0.15  # while the radial position swings by ±a·e = ±8.3 km (0.11 of the 73.6-km scale)
+
+
+def test_along_track_arcs_move_the_measured_eccentricity_vector_along_their_phase():
+    """A tangential Δv at ψ = l − α☉ moves the eccentricity vector by 2Δv/v along (cos ψ, sin ψ) (Gauss; Soop
+    §5.4). Alternating ±S arcs about ψ_e (net drift 0) for two days move the measured vector along ψ_e (within 3°)
+    by 2η·Σ|Δv_S|/v (within 5 %), on the propagator with the Kalman filter off."""
+    k, psi_e = 4.0, 2.5
+    cfg = _env_config(injection="none")
+    pipe = ObsPipeline(cfg, ObsConfig(filter="none", evec_sun=True))
+    env = gym.make("GeoSK-v0", config=cfg)
+    obs, info = env.reset(seed=0)
+    start, _ = pipe.transform(obs, pipe.initial_state(1))
+    half_step = np.pi * cfg.control_interval_s / 86400.0
+    dv_s_abs = 0.0
+    for _ in range(96):
+        psi = np.arctan2(-obs[OBS_SUN.start + 1], obs[OBS_SUN.start]) + half_step
+        c = np.cos(psi - psi_e)
+        a = np.array([0.0, 0.5 * np.sign(c) * abs(c) ** k, 0.0], np.float32)
+        obs, _, _, _, info = env.step(a)
+        dv_s_abs += info["dv_mps"]
+    end, _ = pipe.transform(obs, pipe.initial_state(1))
+    move = (end[0, -2:] - start[0, -2:]) * np.radians(cfg.window.lon_halfwidth_deg) / 2.0
+    assert abs(np.angle(np.exp(1j * (np.arctan2(move[1], move[0]) - psi_e)))) < np.radians(3.0)
+    v = cfg.station_radius_m * OMEGA_STATION
+    assert np.hypot(*move) == pytest.approx(2.0 * _wallis(k) * dv_s_abs / v, rel=0.05)

@@ -26,7 +26,17 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    inclination vector). Unlike z and ż, which turn once a day, it moves at the rate of the lunisolar drift
    (~0.9°/yr) and the Sun (1°/day): the quantity the N–S control changes, and with ``act.w_phase`` the action is
    in the same frame, so that the N–S policy can be a linear map (:mod:`agents.rl.act`).
-3. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
+3. eccentricity vector in the Sun frame (``evec_sun: true``, default false): ``evec_sun_x, evec_sun_y`` appended
+   (after ``ivec_sun``) = e·(cos(ϖ − α☉), sin(ϖ − α☉)) / (half the longitude half-width [rad]), ϖ the longitude of
+   perigee: the daily longitude libration is ±2e, so 1 means a libration that fills the window. From the CW
+   solution of the in-plane relative motion (x radial, y along-track, rotating-frame velocities): the oscillating
+   part of x has the phasor a·e·(cos M, sin M) = (3(x − x_eq) + 2ẏ/n, ẋ/n), x_eq the radial offset of the
+   synchronous orbit from the station point under the modelled central term and J₂ (1.6 km below it in a
+   two-body model, a few metres with J₂), with M = l − ϖ the mean anomaly (Vallado,
+   *Fundamentals of Astrodynamics*, §6.8, the CW solution), and ϖ − α☉ = −(θ + M). It is the quantity the
+   sun-pointing-perigee E–W strategy controls (Soop §5.4) and, like the inclination vector, it moves slowly (the
+   solar radiation pressure turns it about once a year).
+4. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.
 """
@@ -46,12 +56,13 @@ from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SUN, VE
 
 from ..policies.base import position_scale_m
 from ..policies.nav import NavConfig, NavFilter
-from ..policies.relmotion import OMEGA_STATION
+from ..policies.relmotion import OMEGA_STATION, StationAccel
 from .act import ActConfig, ActTransform
 
 FILTERS = ("none", "kalman")
 BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
 IVEC_NAMES = ("ivec_sun_x", "ivec_sun_y")     # appended with ivec_sun: true
+EVEC_NAMES = ("evec_sun_x", "evec_sun_y")     # appended with evec_sun: true
 
 
 @dataclass(frozen=True)
@@ -65,10 +76,12 @@ class ObsConfig:
     filter_bias_walk_mps2: float = NavConfig.filter_bias_walk_mps2      # bias random walk per control step, 1σ
     filter_natural_accel: bool = NavConfig.filter_natural_accel         # feed the modelled station-point accel.
     ivec_sun: bool = False                          # append the inclination vector in the Sun frame (2 entries)
+    evec_sun: bool = False                          # append the eccentricity vector in the Sun frame (2 entries)
 
     def __post_init__(self):
-        if not isinstance(self.ivec_sun, bool):
-            raise ValueError(f"obs ivec_sun must be true or false, got {self.ivec_sun!r}")
+        for name in ("ivec_sun", "evec_sun"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"obs {name} must be true or false, got {getattr(self, name)!r}")
         if self.filter not in FILTERS:
             raise ValueError(f"unknown obs filter {self.filter!r}; valid: {list(FILTERS)}")
         mask = (self.mask,) if isinstance(self.mask, str) else self.mask
@@ -87,7 +100,8 @@ class ObsConfig:
     @property
     def output_names(self) -> tuple[str, ...]:
         """Names of the network input entries, in order."""
-        return OBS_NAMES + (BIAS_NAMES if self.filter == "kalman" else ()) + (IVEC_NAMES if self.ivec_sun else ())
+        return (OBS_NAMES + (BIAS_NAMES if self.filter == "kalman" else ()) + (IVEC_NAMES if self.ivec_sun else ())
+                + (EVEC_NAMES if self.evec_sun else ()))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "ObsConfig":
@@ -124,11 +138,16 @@ class ObsPipeline:
         self.pos_scale_m = position_scale_m(env_config)
         self.station_radius_m = float(env_config.station_radius_m)
         self.ivec_scale_rad = math.radians(env_config.window.lat_halfwidth_deg)
+        self.evec_scale = math.radians(env_config.window.lon_halfwidth_deg) / 2.0  # libration ±2e fills the window
+        # the radial offset of the rotating-frame equilibrium (a synchronous circular orbit) from the station point:
+        # the modelled radial acceleration f there (central term + J2) balances 3n²x: x_eq = −f / (3n²)
+        f_radial = StationAccel.build(env_config.force_model_resolved, self.station_radius_m).radial
+        self.x_eq_m = -f_radial / (3.0 * OMEGA_STATION ** 2)
 
     def observation_space(self) -> spaces.Box:
         """The network input space (what the trained model's ``observation_space`` must equal)."""
         low, high = OBS_LOW.astype(np.float32), OBS_HIGH.astype(np.float32)
-        n_extra = (3 if self.filter is not None else 0) + (len(IVEC_NAMES) if self.obs_config.ivec_sun else 0)
+        n_extra = len(self.names) - OBS_DIM
         low = np.concatenate([low, np.full(n_extra, -1e4, np.float32)])
         high = np.concatenate([high, np.full(n_extra, 1e4, np.float32)])
         return spaces.Box(low, high, (len(self.names),), np.float32)
@@ -145,12 +164,18 @@ class ObsPipeline:
             out = np.concatenate([obs, z[:, 6:9] / self.filter.accel_unit], axis=1)
             out[:, 0:3] = z[:, 0:3] / self.filter.pos_scale_m
             out[:, 3:6] = z[:, 3:6] / VEL_SCALE_MPS
-            z_w_m, zdot_w_mps = z[:, 2], z[:, 5]
+            rel_m, rel_rot_mps = z[:, 0:3], z[:, 3:6]
         else:
             out = out.copy()
-            z_w_m, zdot_w_mps = obs[:, 2] * self.pos_scale_m, obs[:, 5] * VEL_SCALE_MPS
+            rel_m = obs[:, 0:3] * self.pos_scale_m
+            rel_rot_mps = obs[:, 3:6] * VEL_SCALE_MPS  # the env's inertial difference → rotating frame: − ω × ρ
+            rel_rot_mps = np.stack([rel_rot_mps[:, 0] + OMEGA_STATION * rel_m[:, 1],
+                                    rel_rot_mps[:, 1] - OMEGA_STATION * rel_m[:, 0], rel_rot_mps[:, 2]], axis=1)
         if self.obs_config.ivec_sun:
-            out = np.concatenate([out, self.ivec_sun(z_w_m, zdot_w_mps, obs) / self.ivec_scale_rad], axis=1)
+            out = np.concatenate([out, self.ivec_sun(rel_m[:, 2], rel_rot_mps[:, 2], obs) / self.ivec_scale_rad],
+                                 axis=1)
+        if self.obs_config.evec_sun:
+            out = np.concatenate([out, self.evec_sun(rel_m, rel_rot_mps, obs) / self.evec_scale], axis=1)
         out = self.act.obs_to_agent(out, self.thrust_idx)
         out[:, self.mask_idx] = 0.0
         return out.astype(np.float32), state
@@ -164,6 +189,19 @@ class ObsPipeline:
         cos_t, sin_t = sun_azimuth(obs)                          # θ = α☉ − l
         # Ω − α☉ = −(θ + u): i cos(θ + u) = q cos θ − p sin θ, i sin(θ + u) = q sin θ + p cos θ
         return np.stack([q * cos_t - p * sin_t, -(q * sin_t + p * cos_t)], axis=1)
+
+    def evec_sun(self, rel_m: np.ndarray, rel_rot_mps: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """(N, 2) eccentricity vector e·(cos(ϖ − α☉), sin(ϖ − α☉)) from the relative state (station RSW [m], rotating-
+        frame velocity [m/s]) and the Sun's direction in the station frame (module docstring, item 3)."""
+        a, n = self.station_radius_m, OMEGA_STATION
+        # x in the curvilinear sense (the radius minus r₀): the Cartesian R offset of a point along the arc is
+        # −y²/(2a), 130 m in 3x at 60 km along-track (1.7 % of e = 2e-4 in tests/test_rl_ivec.py without it)
+        x_m = rel_m[:, 0] + rel_m[:, 1] ** 2 / (2.0 * a)
+        p = (3.0 * (x_m - self.x_eq_m) + 2.0 * rel_rot_mps[:, 1] / n) / a   # e cos M
+        q = rel_rot_mps[:, 0] / (n * a)                              # e sin M
+        cos_t, sin_t = sun_azimuth(obs)
+        # ϖ − α☉ = −(θ + M)
+        return np.stack([p * cos_t - q * sin_t, -(p * sin_t + q * cos_t)], axis=1)
 
 
 def sun_azimuth(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
