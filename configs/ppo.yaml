@@ -1,4 +1,6 @@
-# PPO on GeoSK-v0: `python train.py` (this file is the default). Every key shown; docs/training.md explains them.
+# PPO on GeoSK-v0: `python train.py` (this file is the default): the released PPO's settings (agents/released/ppo,
+# docs/rl.md try 42; tests/test_train.py checks that they match its config.yaml). Every key shown; docs/training.md
+# explains them.
 # Override any key on the command line: --set algo.learning_rate=1e-4 --set env.episode_days=30
 env:                          # GeoSK-v0 keyword arguments (README "Arguments"); the rest keep the env defaults
   epoch: "2024-03-21T12:00:00Z"
@@ -6,9 +8,10 @@ env:                          # GeoSK-v0 keyword arguments (README "Arguments");
   episode_days: 120.0         # inclination grows ~0.9 deg/yr: uncontrolled, the latitude leaves at ~40 days;
                               # 60-day episodes trained a policy that lost latitude at day 67 of a year
   terminate_on_exit: true     # leaving the window ends the episode (with reward.exit_penalty)
-  reward:                     # GeoSK-v0 reward terms (README "Rewards"); alive 1, outside_weight 2, exit_penalty 10 kept
+  reward:                     # GeoSK-v0 reward terms (README "Rewards"); outside_weight 2, exit_penalty 10 kept
+    alive: 2.0                # 2x the env default: an exit never pays (try 39: with power 3 it kept the window)
     dv_weight: 2.5            # ΔV counts 2.5x the env default: 1.0 held the window at 75.7 m/s/yr (docs/rl.md)
-    deviation_weight: 1.0     # 0.25-0.5 with the plain x² cost let the errors reach the window edge (violations)
+    deviation_weight: 2.0     # 0.25-0.5 with the plain x² cost let the errors reach the window edge (violations)
     deviation_free: 0.5       # no deviation cost inside half the window: 65.3 m/s/yr where x² everywhere gave 69.3
 obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl/obs.py)
   filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
@@ -21,8 +24,8 @@ obs:                          # what the network sees; the same pipeline runs at
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
-  accel_unit: null            # null: thrust fraction of the flown spacecraft; next-ets or m/s^2: an acceleration
-  power: 1.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
+  accel_unit: next-ets        # an action of 1 = Next-ETS's F/m0 on every spacecraft (null: the flown one's thrust)
+  power: 2.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
   axis_scale: [1.0, 1.0, 1.0]   # R, S, W components times these, each in [0, 1] (0 removes an axis)
   w_phase: 0.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
                               # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off)
@@ -48,12 +51,12 @@ algo:                         # any keyword of SB3's PPO (the run's config.yaml 
     activation_fn: tanh
     log_std_init: -1.0        # initial sigma 0.37: exploration must not burn the whole ΔV budget
 train:
-  total_timesteps: 8000000    # ~20 min alone on 2 cores (2026-12-15 host)
+  total_timesteps: 4000000    # 15.1 min beside one other training on 2 cores (2026-12-20); best model at 2.1 M
   num_envs: 64
   # env_mix:                  # null (default): every env runs env:. A list of GeoSK-v0 overrides: num_envs split
   #   - {}                    # into one group per entry, group g runs env: + entry g with its own obs pipeline
   #   - {station_lon_deg: -170.0, spacecraft: eutelsat-115wb}   # (docs/training.md "Training on a mix")
-  seed: 0
+  seed: 1                     # the released agent's seed (seed 0, try 40: 1.22x, 0.084 deg; docs/rl.md)
   device: cpu
   torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's
   normalize_obs: true

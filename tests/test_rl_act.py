@@ -54,12 +54,13 @@ def test_bad_act_settings_name_the_value(raw, message):
 
 def test_run_config_act_section_validated_and_saved():
     cfg = load_run_config(None, sets=["act.deadzone=0.25", "act.accel_unit=next-ets"])
-    assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets")
+    assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets", power=2)  # power 2 from configs/ppo.yaml
     d = cfg.to_dict()
-    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 1.0,
+    assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
                         "axis_scale": [1.0, 1.0, 1.0], "w_phase": 0.0}
     assert RunConfig.from_dict(d) == cfg
-    assert load_run_config(None).act == ActConfig()  # the shipped default: the env action unchanged
+    assert ActConfig() == ActConfig(0.0, True, None, 1.0, (1, 1, 1), 0.0)  # the class default: the env action unchanged
+    assert load_run_config(None).act == ActConfig(power=2, accel_unit="next-ets")  # configs/ppo.yaml: the released PPO's
     assert ActConfig(accel_unit="1.5e-5").accel_unit == 1.5e-5  # YAML may give a number as a string
     with pytest.raises(ValueError, match=r"--set: act: act deadzone must be in \[0, 1\).*got 2"):
         load_run_config(None, sets=["act.deadzone=2"])

@@ -113,9 +113,21 @@ def test_default_configs_list_every_key():
         assert set(raw["act"]) == {f.name for f in fields(ActConfig)}, path
         cfg = load_run_config(REPO / path)
         assert cfg.algo.name == raw["algo"]["name"]
-    # the PPO file is the dataclass defaults (python train.py == the documented defaults)
+    # the PPO file's algorithm and observation sections are the dataclass defaults (the documented defaults)
     ppo = load_run_config(REPO / "configs/ppo.yaml")
-    assert ppo.algo == PPOConfig() and ppo.train == TrainSettings() and ppo.obs == ObsConfig()
+    assert ppo.algo == PPOConfig() and ppo.obs == ObsConfig()
+
+
+def test_default_configs_train_the_released_agents():
+    """python train.py (configs/ppo.yaml) and --config configs/sac.yaml train the released agents: every setting of
+    their saved config.yaml, but the progress bar (display only)."""
+    for path, name in (("configs/ppo.yaml", "ppo"), ("configs/sac.yaml", "sac")):
+        shipped = load_run_config(REPO / path).to_dict()
+        released = RunConfig.from_dict(yaml.safe_load((REPO / "agents/released" / name / "config.yaml").read_text()))
+        released = released.to_dict()
+        for d in (shipped, released):
+            d["train"].pop("progress_bar")
+        assert shipped == released, path
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -171,7 +183,8 @@ def test_policy_sees_what_training_saw(ppo_run: Path):
         assert np.allclose(x, expect, atol=1e-5), k
         actions = rng.uniform(-0.2, 0.2, (2, 3))
         x, _, dones, infos = wrapped.step(actions)
-        obs, _, dones_raw, _ = raw.step(actions)
+        # the wrapper plays the run's act transform (configs/ppo.yaml: power 2): the raw env gets the same
+        obs, _, dones_raw, _ = raw.step(policy.pipeline.act.to_env(actions, obs))
         assert np.array_equal(dones, dones_raw)
         for i in np.flatnonzero(dones):
             assert infos[i]["terminal_observation"].shape == (len(policy.pipeline.names),)
