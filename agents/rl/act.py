@@ -73,6 +73,19 @@ def accel_of_preset(name: str) -> float:
     return float(sc.thrust_n) / float(sc.mass_kg)
 
 
+def _number(value: Any, ok, parse_message: str, range_message: str) -> float:
+    """A config number (YAML may give it as a string) that ``ok`` accepts, as a float; NaN fails every ``ok``."""
+    v = value
+    if isinstance(v, str):
+        try:
+            v = float(v)
+        except ValueError:
+            raise ValueError(parse_message) from None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not ok(v):
+        raise ValueError(range_message)
+    return float(v)
+
+
 @dataclass(frozen=True)
 class ActConfig:
     """The ``act:`` section of a training config: how the network action becomes the env action."""
@@ -97,16 +110,9 @@ class ActConfig:
         object.__setattr__(self, "deadzone", d)
         if not isinstance(self.deadzone_rescale, bool):
             raise ValueError(f"act deadzone_rescale must be true or false, got {self.deadzone_rescale!r}")
-        p = self.power
-        if isinstance(p, str):
-            try:
-                p = float(p)
-            except ValueError:
-                raise ValueError(f"act power must be a number >= 1, got {self.power!r}") from None
-        if isinstance(p, bool) or not isinstance(p, (int, float)) or not (1.0 <= p <= 10.0):  # also rejects nan
-            raise ValueError(f"act power must be a number in [1, 10] (1: off; above 10 almost every action coasts), "
-                             f"got {self.power!r}")
-        object.__setattr__(self, "power", float(p))
+        object.__setattr__(self, "power", _number(
+            self.power, lambda p: 1.0 <= p <= 10.0, f"act power must be a number >= 1, got {self.power!r}",
+            f"act power must be a number in [1, 10] (1: off; above 10 almost every action coasts), got {self.power!r}"))
         ax = self.axis_scale
         bad = f"act axis_scale must be a list of 3 numbers in [0, 1] (R, S, W; not all 0), got {ax!r}"
         if isinstance(ax, (str, bytes)) or not hasattr(ax, "__len__") or len(ax) != 3:
@@ -117,15 +123,8 @@ class ActConfig:
         if not all(0.0 <= v <= 1.0 for v in ax) or max(ax) == 0.0:  # also rejects nan
             raise ValueError(bad)
         object.__setattr__(self, "axis_scale", ax)
-        k = self.w_phase
-        if isinstance(k, str):
-            try:
-                k = float(k)
-            except ValueError:
-                raise ValueError(f"act w_phase must be 0 (off) or a number in [1, 20], got {self.w_phase!r}") from None
-        if isinstance(k, bool) or not isinstance(k, (int, float)) or not (k == 0.0 or 1.0 <= k <= 20.0):
-            raise ValueError(f"act w_phase must be 0 (off) or a number in [1, 20], got {self.w_phase!r}")
-        object.__setattr__(self, "w_phase", float(k))
+        bad_k = f"act w_phase must be 0 (off) or a number in [1, 20], got {self.w_phase!r}"
+        object.__setattr__(self, "w_phase", _number(self.w_phase, lambda k: k == 0.0 or 1.0 <= k <= 20.0, bad_k, bad_k))
         u = self.accel_unit
         if u is None:
             return

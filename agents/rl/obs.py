@@ -56,7 +56,7 @@ from geosk_env.observe import OBS_DIM, OBS_HIGH, OBS_LOW, OBS_NAMES, OBS_SUN, VE
 
 from ..policies.base import position_scale_m
 from ..policies.nav import NavConfig, NavFilter
-from ..policies.relmotion import OMEGA_STATION, StationAccel
+from ..policies.relmotion import OMEGA_STATION, StationAccel, rotating_velocity
 from .act import ActConfig, ActTransform
 
 FILTERS = ("none", "kalman")
@@ -167,10 +167,9 @@ class ObsPipeline:
             rel_m, rel_rot_mps = z[:, 0:3], z[:, 3:6]
         else:
             out = out.copy()
-            rel_m = obs[:, 0:3] * self.pos_scale_m
-            rel_rot_mps = obs[:, 3:6] * VEL_SCALE_MPS  # the env's inertial difference → rotating frame: − ω × ρ
-            rel_rot_mps = np.stack([rel_rot_mps[:, 0] + OMEGA_STATION * rel_m[:, 1],
-                                    rel_rot_mps[:, 1] - OMEGA_STATION * rel_m[:, 0], rel_rot_mps[:, 2]], axis=1)
+            # the fix in SI, its velocity (the env's inertial difference) turned into the rotating frame's
+            rel = rotating_velocity(np.concatenate([obs[:, 0:3] * self.pos_scale_m, obs[:, 3:6] * VEL_SCALE_MPS], 1))
+            rel_m, rel_rot_mps = rel[:, 0:3], rel[:, 3:6]
         if self.obs_config.ivec_sun:
             out = np.concatenate([out, self.ivec_sun(rel_m[:, 2], rel_rot_mps[:, 2], obs) / self.ivec_scale_rad],
                                  axis=1)
