@@ -67,13 +67,16 @@ class GeoSKEnv(gym.Env):
     (15 m radial, 2.5 m along-track and cross-track, 0.05 m/s each velocity axis), drawn from `np_random`.
 
     ## Rewards
-    `r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] − exit_penalty·[exit]`
+    `r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_band·([|λ/λ_w| > β] + [|φ/φ_w| > β])
+    − w_out·[outside] − exit_penalty·[exit]`
     with the TRUE longitude and latitude errors λ, φ, ΔV this step from the rocket equation, [exit] = 1 on the
     step that terminates by leaving the window,
     ΔV_max = F/m₀·Δt, and f(x) = ((|x| − b)⁺/(1 − b))², b = deviation_free (a free band, as a fraction of the
-    half-width; f(x) = x² for b = 0), c_λ = lon_factor (the longitude term's weight relative to the latitude's).
-    Defaults: alive 1, w_dv 1, w_dev 0.5, w_out 2, exit_penalty 10, deviation_free 0, lon_factor 1 (``reward=``
-    mapping). Each step's five terms are in ``info["reward_terms"]`` (alive, dv, deviation, outside, exit: signed,
+    half-width; f(x) = x² for b = 0), c_λ = lon_factor (the longitude term's weight relative to the latitude's),
+    β = band (a target band, as a fraction of the half-width: each axis beyond it costs w_band = band_weight per
+    step). Defaults: alive 1, w_dv 1, w_dev 0.5, w_out 2, exit_penalty 10, deviation_free 0, lon_factor 1, band 1,
+    band_weight 0 (``reward=`` mapping). Each step's six terms are in ``info["reward_terms"]`` (alive, dv,
+    deviation, band, outside, exit: signed,
     they sum to r); config, compiled formula and parameter packing live in ``geosk_env/reward.py``.
 
     ## Starting State
@@ -113,7 +116,7 @@ class GeoSKEnv(gym.Env):
     | gps_noise | Table 3 | radial_m, along_m, cross_m, radial_mps, along_mps, cross_mps |
     | injection, injection_offset | "gps", zeros | "gps", "none" or "offset" (RSW m, m, m, m/s, m/s, m/s) |
     | action_mode, action_frame | "throttle", "RSW" | see Action Space |
-    | reward | see Rewards | alive, dv_weight, deviation_weight, outside_weight, exit_penalty, deviation_free, lon_factor |
+    | reward | see Rewards | alive, dv_weight, deviation_weight, outside_weight, exit_penalty, deviation_free, lon_factor, band, band_weight |
     | terminate_on_exit | True | end the episode on leaving the window |
     | integrator | DOP853 defaults | rtol, atol_position_m, atol_velocity_mps, atol_mass_kg, max_step_s, max_steps |
 
@@ -126,6 +129,8 @@ class GeoSKEnv(gym.Env):
     The id stays ``GeoSK-v0`` while the default scenario's observations, rewards and results stay the same
     (every published one-year figure is reproduced bit for bit); a change of a default bumps it.
 
+    * 2026-12-21: reward options ``band`` and ``band_weight`` (a per-step cost beyond a target band inside the
+      window; defaults reproduce the previous reward); ``info["reward_terms"]`` gains ``band``.
     * 2026-12-16: finite propellant (``propellant_kg``; presets 330 kg and 75 kg, large enough that no one-year
       Next-ETS result changes): the thrust stops at the dry mass and the episode terminates, with
       ``propellant_exhausted`` and ``propellant_remaining_kg`` in info; ``info["reward_terms"]``;

@@ -1,13 +1,17 @@
 """The reward of GeoSK-v0 in one place: its configuration, its compiled formula and its parameter packing.
 
-    r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_out·[outside] − exit_penalty·[exit]
+    r = alive − w_dv·ΔV/ΔV_max − w_dev·[c_λ·f(λ/λ_w) + f(φ/φ_w)] − w_band·([|λ/λ_w| > β] + [|φ/φ_w| > β])
+        − w_out·[outside] − exit_penalty·[exit]
 
 with the TRUE longitude and latitude errors λ, φ (window half-widths λ_w, φ_w), ΔV of this control step (rocket
 equation), ΔV_max = F/m₀·Δt (the most one step can spend), f(x) = ((|x| − b)⁺/(1 − b))² with b =
-``deviation_free`` (f(x) = x² for b = 0), c_λ = ``lon_factor``, [outside] = 1 outside the window and [exit] = 1
+``deviation_free`` (f(x) = x² for b = 0), c_λ = ``lon_factor``, β = ``band`` and w_band = ``band_weight`` (a
+target band inside the window: each axis beyond it costs w_band per step, as [outside] does at the edge;
+training an agent to a tighter bound this way leaves the observation's scaling, which follows the window,
+unchanged), [outside] = 1 outside the window and [exit] = 1
 when the episode terminates by leaving the window (``terminate_on_exit``).
 
-Each step reports the five terms in ``info["reward_terms"]`` (:data:`TERM_NAMES`, signed so that they add up to
+Each step reports the six terms in ``info["reward_terms"]`` (:data:`TERM_NAMES`, signed so that they add up to
 the reward, as Gymnasium's MuJoCo envs report ``reward_ctrl``): users can see, and re-weight, what is optimised.
 
 To add a term: a field in :class:`RewardConfig`, a slot ``RP_*`` and its line in :func:`pack_reward_params`, a
@@ -31,7 +35,8 @@ class RewardConfig:
     ΔV_max = F/m₀·Δt makes the ΔV term lie in [0, w_dv]. ``deviation_free`` b is the free band as a fraction of
     the window half-width: the deviation cost is 0 inside it and 1 at the window edge (b = 0, the default, is
     x²); ``lon_factor`` c_λ (default 1) weighs the longitude term against the latitude one (east–west control is
-    cheap). ``alive`` keeps the return of staying in the window positive, so that early termination never pays.
+    cheap). ``band`` β in (0, 1] and ``band_weight`` (default 0: no band term) set a per-step cost for each axis
+    whose error exceeds β of its half-width. ``alive`` keeps the return of staying in the window positive, so that early termination never pays.
     """
 
     alive: float = 1.0
@@ -41,6 +46,8 @@ class RewardConfig:
     exit_penalty: float = 10.0
     deviation_free: float = 0.0
     lon_factor: float = 1.0
+    band: float = 1.0
+    band_weight: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -48,15 +55,17 @@ class RewardConfig:
         if not self.deviation_free < 1.0:
             raise ValueError(f"reward deviation_free must be in [0, 1) (a fraction of the window half-width), "
                              f"got {self.deviation_free!r}")
+        if not 0.0 < self.band <= 1.0:
+            raise ValueError(f"reward band must be in (0, 1] (a fraction of the window half-width), got {self.band!r}")
 
 
 # --- reward parameter slots (a float64 block of the engine's episode vector) ---
-RP_ALIVE, RP_W_DV, RP_DV_MAX, RP_W_DEV, RP_DEV_FREE, RP_LON_FACTOR, RP_W_OUT, RP_EXIT = range(8)
-RP_SIZE = 8
+RP_ALIVE, RP_W_DV, RP_DV_MAX, RP_W_DEV, RP_DEV_FREE, RP_LON_FACTOR, RP_W_OUT, RP_EXIT, RP_BAND, RP_W_BAND = range(10)
+RP_SIZE = 10
 
 # --- reward terms, in the order they are summed ---
-TERM_NAMES = ("alive", "dv", "deviation", "outside", "exit")
-T_ALIVE, T_DV, T_DEVIATION, T_OUTSIDE, T_EXIT = range(5)
+TERM_NAMES = ("alive", "dv", "deviation", "band", "outside", "exit")
+T_ALIVE, T_DV, T_DEVIATION, T_BAND, T_OUTSIDE, T_EXIT = range(6)
 N_TERMS = len(TERM_NAMES)
 
 
@@ -71,6 +80,8 @@ def pack_reward_params(cfg: RewardConfig, dv_max_step_mps: float) -> np.ndarray:
     rp[RP_LON_FACTOR] = cfg.lon_factor
     rp[RP_W_OUT] = cfg.outside_weight
     rp[RP_EXIT] = cfg.exit_penalty
+    rp[RP_BAND] = cfg.band
+    rp[RP_W_BAND] = cfg.band_weight
     return rp
 
 
@@ -93,10 +104,16 @@ def reward_nb(rp, lon_n, lat_n, dv, outside, exited, terms):
     terms[T_ALIVE] = rp[RP_ALIVE]
     terms[T_DV] = 0.0 - rp[RP_W_DV] * dv / rp[RP_DV_MAX]  # 0 − x is −x exactly, and +0 (not −0) for x = 0
     terms[T_DEVIATION] = 0.0 - rp[RP_W_DEV] * dev
+    n_band = 0.0
+    if abs(lon_n) > rp[RP_BAND]:
+        n_band += 1.0
+    if abs(lat_n) > rp[RP_BAND]:
+        n_band += 1.0
+    terms[T_BAND] = 0.0 - rp[RP_W_BAND] * n_band
     terms[T_OUTSIDE] = 0.0 - rp[RP_W_OUT] * outside
     terms[T_EXIT] = 0.0 - rp[RP_EXIT] * exited
     # a + (−b) is a − b exactly (IEEE 754), so this equals the formula written with minus signs
-    return terms[T_ALIVE] + terms[T_DV] + terms[T_DEVIATION] + terms[T_OUTSIDE] + terms[T_EXIT]
+    return terms[T_ALIVE] + terms[T_DV] + terms[T_DEVIATION] + terms[T_BAND] + terms[T_OUTSIDE] + terms[T_EXIT]
 
 
 def reward_terms_reference(cfg: RewardConfig, lon_err_deg, lat_err_deg, lon_halfwidth_deg: float,
@@ -113,6 +130,7 @@ def reward_terms_reference(cfg: RewardConfig, lon_err_deg, lat_err_deg, lon_half
         "alive": np.full(np.shape(lon_n), cfg.alive),
         "dv": -cfg.dv_weight * np.asarray(dv_mps, float) / dv_max_step_mps,
         "deviation": -cfg.deviation_weight * (cfg.lon_factor * f(lon_n) + f(lat_n)),
+        "band": -cfg.band_weight * ((np.abs(lon_n) > cfg.band).astype(float) + (np.abs(lat_n) > cfg.band)),
         "outside": -cfg.outside_weight * np.asarray(outside, float),
         "exit": -cfg.exit_penalty * np.asarray(exited, float),
     }

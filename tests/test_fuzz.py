@@ -101,7 +101,7 @@ NESTED_KEYS = {
     "window": ("lon_halfwidth_deg", "lat_halfwidth_deg", "radial_halfwidth_m"),
     "gps_noise": ("radial_m", "along_m", "cross_m", "radial_mps", "along_mps", "cross_mps"),
     "reward": ("alive", "dv_weight", "deviation_weight", "outside_weight", "exit_penalty", "deviation_free",
-               "lon_factor"),
+               "lon_factor", "band", "band_weight"),
     "integrator": ("rtol", "atol_position_m", "atol_velocity_mps", "atol_mass_kg", "max_step_s", "max_steps"),
     "spacecraft": ("mass_kg", "area_m2", "cr", "thrust_n", "isp_s", "propellant_kg"),
     "force_model": ("degree", "order", "bodies", "srp", "shadow", "gravity_file", "hold_planets",
@@ -197,8 +197,8 @@ def env_kwargs(draw):
         injection_offset=tuple(draw(st.floats(-1e5, 1e5)) for _ in range(6)),
         action_mode=draw(st.sampled_from(["throttle", "pulse"])),
         action_frame=draw(st.sampled_from(["RSW", "EME2000"])),
-        reward={k: draw(st.floats(0.0, 1e3)) for k in NESTED_KEYS["reward"] if k != "deviation_free"}
-        | {"deviation_free": draw(st.floats(0.0, 0.999))},
+        reward={k: draw(st.floats(0.0, 1e3)) for k in NESTED_KEYS["reward"] if k not in ("deviation_free", "band")}
+        | {"deviation_free": draw(st.floats(0.0, 0.999)), "band": draw(st.floats(0.001, 1.0))},
         terminate_on_exit=draw(st.booleans()),
     )
     # a random subset: the rest keep their defaults

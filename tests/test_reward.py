@@ -14,7 +14,7 @@ from geosk_env.vector import GeoSKVectorEnv
 
 DT = 1800.0
 WEIGHTS = dict(alive=1.3, dv_weight=2.5, deviation_weight=0.7, outside_weight=3.1, exit_penalty=11.0,
-               deviation_free=0.25, lon_factor=1.9)
+               deviation_free=0.25, lon_factor=1.9, band=0.45, band_weight=1.7)
 # 90 km along-track (~0.122°): outside the ±0.1° window at once, so the outside and exit terms fire too
 FAR = dict(injection="offset", injection_offset=(0.0, 9e4, 0.0, 0.0, 0.0, 0.0))
 NEAR = dict(injection="offset", injection_offset=(0.0, 5e4, 0.0, 0.0, 0.0, 0.0))
@@ -49,7 +49,7 @@ def test_terms_sum_to_the_reward_and_are_the_documented_formula(start, terminate
             seen[n] |= v != 0.0
         if term or trunc:
             break
-    assert seen["alive"] and seen["dv"] and seen["deviation"]
+    assert seen["alive"] and seen["dv"] and seen["deviation"] and seen["band"]
     if start is FAR:
         assert seen["outside"] and seen["exit"] == terminate
 
@@ -86,3 +86,22 @@ def test_packing_puts_each_weight_in_its_own_slot():
     assert len(diff) == 1
     changed.add(int(diff[0]))
     assert changed == set(range(RP_SIZE))
+
+
+def test_band_costs_each_axis_beyond_it():
+    """The band term: 0 inside β of the half-width, −w_band for each axis beyond it (longitude and latitude
+    counted apart), and the default (band 1, weight 0) adds nothing."""
+    from geosk_env.reward import N_TERMS, T_BAND, reward_nb
+    cfg = RewardConfig(**WEIGHTS)
+    rp = pack_reward_params(cfg, 0.03)
+    terms = np.zeros(N_TERMS)
+    for lon_n, lat_n, n in [(0.44, -0.44, 0), (0.46, 0.0, 1), (0.0, -0.46, 1), (-0.9, 0.5, 2), (1.2, 0.0, 1)]:
+        r = reward_nb(rp, lon_n, lat_n, 0.0, float(abs(lon_n) > 1), 0.0, terms)
+        assert terms[T_BAND] == -1.7 * n, (lon_n, lat_n)
+        assert r == pytest.approx(terms.sum(), rel=1e-14)
+    default = pack_reward_params(RewardConfig(), 0.03)
+    reward_nb(default, 0.99, 0.99, 0.0, 0.0, 0.0, terms)
+    assert terms[T_BAND] == 0.0
+    for bad in (0.0, 1.01, float("nan")):
+        with pytest.raises(ValueError, match="band"):
+            RewardConfig(band=bad)
