@@ -31,8 +31,8 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    perigee: the daily longitude libration is ±2e, so 1 means a libration that fills the window. From the CW
    solution of the in-plane relative motion (x radial, y along-track, rotating-frame velocities): the oscillating
    part of x has the phasor a·e·(cos M, sin M) = (3(x − x_eq) + 2ẏ/n, ẋ/n), x_eq the radial offset of the
-   synchronous orbit from the station point under the modelled central term and J₂ (1.6 km below it in a
-   two-body model, a few metres with J₂), with M = l − ϖ the mean anomaly (Vallado,
+   synchronous orbit from the station point under the modelled central term and J₂ (for the default station
+   radius 42 165.75 km: 1.06 km below it, 1.58 km in a two-body model), with M = l − ϖ the mean anomaly (Vallado,
    *Fundamentals of Astrodynamics*, §6.8, the CW solution), and ϖ − α☉ = −(θ + M). It is the quantity the
    sun-pointing-perigee E–W strategy controls (Soop §5.4) and, like the inclination vector, it moves slowly (the
    solar radiation pressure turns it about once a year).
