@@ -188,3 +188,34 @@ def test_along_track_arcs_move_the_measured_eccentricity_vector_along_their_phas
     assert abs(np.angle(np.exp(1j * (np.arctan2(move[1], move[0]) - psi_e)))) < np.radians(3.0)
     v = cfg.station_radius_m * OMEGA_STATION
     assert np.hypot(*move) == pytest.approx(2.0 * _wallis(k) * dv_s_abs / v, rel=0.05)
+
+
+@pytest.mark.parametrize("dv_s", [0.0, 0.1, -0.15])
+def test_drift_measures_the_mean_longitude_drift_and_holds_still_while_coasting(dv_s):
+    """obs.drift: the mean longitude drift rate −(3/2)n·δa/a of the CW solution, δa = 4(x − x_eq) + 2ẏ/n. Coasting
+    (two-body, noise-free fixes, no filter) from the station point plus an along-track δv_S, the entry stays put
+    all day and equals the slope of a line plus one daily harmonic fitted to the longitude over two days, within 1 %
+    of the larger of the two drifts (the CW model is linear: with δv_S = 0.3 m/s the satellite moves 270 km in two
+    days and the entry swings by 1.7 %; here it moves at most 120 km)."""
+    cfg = _env_config(injection="offset", injection_offset=[0.0, 0.0, 0.0, 0.0, dv_s, 0.0])
+    pipe = ObsPipeline(cfg, ObsConfig(filter="none", drift=True))
+    assert pipe.names[-1] == "drift"
+    env = gym.make("GeoSK-v0", config=cfg)
+    obs, _ = env.reset(seed=0)
+    scale = np.radians(cfg.window.lon_halfwidth_deg) / 86400.0
+    drift, t_s, lon_rad = [], [], []
+    for k in range(97):
+        x, _ = pipe.transform(obs, pipe.initial_state(1))
+        drift.append(x[0, -1] * scale)
+        t_s.append(k * cfg.control_interval_s)
+        lon_rad.append(np.radians(obs[6] * cfg.window.lon_halfwidth_deg))
+        obs, *_ = env.step(np.zeros(3, np.float32))
+    drift, t, lon = np.array(drift), np.array(t_s), np.array(lon_rad)
+    w = OMEGA_STATION
+    slope = np.linalg.lstsq(np.stack([np.ones_like(t), t, np.cos(w * t), np.sin(w * t)], 1), lon, rcond=None)[0][1]
+    at_rest = -1.5 * OMEGA_STATION * (-4.0 * pipe.x_eq_m) / cfg.station_radius_m
+    tol = 0.01 * max(abs(at_rest), np.max(np.abs(drift)))
+    assert np.ptp(drift) < tol
+    assert np.mean(drift) == pytest.approx(slope, abs=tol)
+    # an along-track δv changes the drift by −3δv/a (δa = 2δv/n)
+    assert np.mean(drift) - at_rest == pytest.approx(-3.0 * dv_s / cfg.station_radius_m, abs=tol)

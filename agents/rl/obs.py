@@ -36,7 +36,14 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    *Fundamentals of Astrodynamics*, §6.8, the CW solution), and ϖ − α☉ = −(θ + M). It is the quantity the
    sun-pointing-perigee E–W strategy controls (Soop §5.4) and, like the inclination vector, it moves slowly (the
    solar radiation pressure turns it about once a year).
-4. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
+4. longitude drift (``drift: true``, default false): ``drift`` appended (after ``evec_sun``) = the mean
+   longitude drift rate λ̇ in window half-widths per day, from the mean semi-major-axis offset of the CW solution,
+   δa = 4(x − x_eq) + 2ẏ/n, λ̇ = −(3/2)·n·δa/a (Vallado §6.8; x, x_eq as in item 3). Its daily oscillating parts
+   cancel, so it holds still while coasting and steps with each along-track Δv (Δλ̇ = −3Δv_S/a). Why: every
+   episode starts at the station point at rest in ITRF, 1.06 km above the synchronous orbit, i.e. drifting west at
+   0.054°/day (``scripts/start_drift.py``); in the filtered x and ẏ alone that is a 1-km offset the network has to
+   tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md, tries 58–63).
+5. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.
 """
@@ -63,6 +70,7 @@ FILTERS = ("none", "kalman")
 BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
 IVEC_NAMES = ("ivec_sun_x", "ivec_sun_y")     # appended with ivec_sun: true
 EVEC_NAMES = ("evec_sun_x", "evec_sun_y")     # appended with evec_sun: true
+DRIFT_NAMES = ("drift",)                      # appended with drift: true
 
 
 @dataclass(frozen=True)
@@ -77,9 +85,10 @@ class ObsConfig:
     filter_natural_accel: bool = NavConfig.filter_natural_accel         # feed the modelled station-point accel.
     ivec_sun: bool = False                          # append the inclination vector in the Sun frame (2 entries)
     evec_sun: bool = False                          # append the eccentricity vector in the Sun frame (2 entries)
+    drift: bool = False                             # append the mean longitude drift rate (1 entry)
 
     def __post_init__(self):
-        for name in ("ivec_sun", "evec_sun"):
+        for name in ("ivec_sun", "evec_sun", "drift"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"obs {name} must be true or false, got {getattr(self, name)!r}")
         if self.filter not in FILTERS:
@@ -101,7 +110,7 @@ class ObsConfig:
     def output_names(self) -> tuple[str, ...]:
         """Names of the network input entries, in order."""
         return (OBS_NAMES + (BIAS_NAMES if self.filter == "kalman" else ()) + (IVEC_NAMES if self.ivec_sun else ())
-                + (EVEC_NAMES if self.evec_sun else ()))
+                + (EVEC_NAMES if self.evec_sun else ()) + (DRIFT_NAMES if self.drift else ()))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "ObsConfig":
@@ -139,6 +148,7 @@ class ObsPipeline:
         self.station_radius_m = float(env_config.station_radius_m)
         self.ivec_scale_rad = math.radians(env_config.window.lat_halfwidth_deg)
         self.evec_scale = math.radians(env_config.window.lon_halfwidth_deg) / 2.0  # libration ±2e fills the window
+        self.drift_scale_rad_s = math.radians(env_config.window.lon_halfwidth_deg) / 86400.0  # a half-width per day
         # the radial offset of the rotating-frame equilibrium (a synchronous circular orbit) from the station point:
         # the modelled radial acceleration f there (central term + J2) balances 3n²x: x_eq = −f / (3n²)
         f_radial = StationAccel.build(env_config.force_model_resolved, self.station_radius_m).radial
@@ -175,6 +185,8 @@ class ObsPipeline:
                                  axis=1)
         if self.obs_config.evec_sun:
             out = np.concatenate([out, self.evec_sun(rel_m, rel_rot_mps, obs) / self.evec_scale], axis=1)
+        if self.obs_config.drift:
+            out = np.concatenate([out, self.drift_rate(rel_m, rel_rot_mps)[:, None] / self.drift_scale_rad_s], axis=1)
         out = self.act.obs_to_agent(out, self.thrust_idx)
         out[:, self.mask_idx] = 0.0
         return out.astype(np.float32), state
@@ -188,6 +200,13 @@ class ObsPipeline:
         cos_t, sin_t = sun_azimuth(obs)                          # θ = α☉ − l
         # Ω − α☉ = −(θ + u): i cos(θ + u) = q cos θ − p sin θ, i sin(θ + u) = q sin θ + p cos θ
         return np.stack([q * cos_t - p * sin_t, -(q * sin_t + p * cos_t)], axis=1)
+
+    def drift_rate(self, rel_m: np.ndarray, rel_rot_mps: np.ndarray) -> np.ndarray:
+        """(N,) mean longitude drift rate [rad/s] from the relative state (module docstring, item 4)."""
+        a, n = self.station_radius_m, OMEGA_STATION
+        x_m = rel_m[:, 0] + rel_m[:, 1] ** 2 / (2.0 * a)  # curvilinear x, as in evec_sun
+        delta_a = 4.0 * (x_m - self.x_eq_m) + 2.0 * rel_rot_mps[:, 1] / n
+        return -1.5 * n * delta_a / a
 
     def evec_sun(self, rel_m: np.ndarray, rel_rot_mps: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """(N, 2) eccentricity vector e·(cos(ϖ − α☉), sin(ϖ − α☉)) from the relative state (station RSW [m], rotating-
