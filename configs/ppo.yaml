@@ -1,5 +1,5 @@
 # PPO on GeoSK-v0: `python train.py` (this file is the default): the released PPO's settings (agents/released/ppo,
-# docs/rl.md try 42; tests/test_train.py checks that they match its config.yaml). Every key shown; docs/training.md
+# docs/rl.md try 65; tests/test_train.py checks that they match its config.yaml). Every key shown; docs/training.md
 # explains them.
 # Override any key on the command line: --set algo.learning_rate=1e-4 --set env.episode_days=30
 env:                          # GeoSK-v0 keyword arguments (README "Arguments"); the rest keep the env defaults
@@ -12,23 +12,27 @@ env:                          # GeoSK-v0 keyword arguments (README "Arguments");
     alive: 2.0                # 2x the env default: an exit never pays (try 39: with power 3 it kept the window)
     dv_weight: 2.5            # ΔV counts 2.5x the env default: 1.0 held the window at 75.7 m/s/yr (docs/rl.md)
     deviation_weight: 2.0     # 0.25-0.5 with the plain x² cost let the errors reach the window edge (violations)
-    deviation_free: 0.5       # no deviation cost inside half the window: 65.3 m/s/yr where x² everywhere gave 69.3
+    deviation_free: 0.25      # no deviation cost inside a quarter of the window (0.5 let the latitude reach 0.07-0.12 deg
+                              # with the arcs, tries 46-49); 0 (x² everywhere) cost +10 % (try 45)
 obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl/obs.py)
   filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
   mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
   filter_accel_sigma_mps2: 5.0e-7
   filter_bias_walk_mps2: 1.0e-7
   filter_natural_accel: true
-  ivec_sun: false             # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
-  evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries)
+  ivec_sun: true              # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
+  evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries; did not help, tries 48, 50)
+  drift: true                 # append the mean longitude drift rate (1 entry): every episode starts drifting
+                              # 0.054 deg/day (scripts/start_drift.py); without it the first day reached 0.06-0.09 deg
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
   accel_unit: next-ets        # an action of 1 = Next-ETS's F/m0 on every spacecraft (null: the flown one's thrust)
   power: 2.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
   axis_scale: [1.0, 1.0, 1.0]   # R, S, W components times these, each in [0, 1] (0 removes an axis)
-  w_phase: 0.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
-                              # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off)
+  w_phase: 8.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
+                              # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off); N-S efficiency
+                              # 0.92-0.93 per day against the throttle agent's 0.85 (tries 46-49)
 algo:                         # any keyword of SB3's PPO (the run's config.yaml lists them all); shown: ours
   name: ppo
   policy: MlpPolicy
@@ -51,11 +55,12 @@ algo:                         # any keyword of SB3's PPO (the run's config.yaml 
     activation_fn: tanh
     log_std_init: -1.0        # initial sigma 0.37: exploration must not burn the whole ΔV budget
 train:
-  total_timesteps: 4000000    # 15.1 min beside one other training on 2 cores (2026-12-20); best model at 2.1 M
+  total_timesteps: 4000000    # 21.5 min beside one other training on 2 cores (2026-12-21); best model at 3.7 M
   num_envs: 64
-  # env_mix:                  # null (default): every env runs env:. A list of GeoSK-v0 overrides: num_envs split
-  #   - {}                    # into one group per entry, group g runs env: + entry g with its own obs pipeline
-  #   - {station_lon_deg: -170.0, spacecraft: eutelsat-115wb}   # (docs/training.md "Training on a mix")
+  env_mix:                    # a list of GeoSK-v0 overrides: num_envs split into one group per entry, group g runs
+    - {}                      # env: + entry g with its own obs pipeline (docs/training.md "Training on a mix").
+    - {episode_days: 6.0}     # Half the envs fly 6-day episodes: ~7 000 episode starts, where 120-day episodes alone
+                              # give ~700 and the agents met the start's drift too late (docs/rl.md tries 58-65)
   seed: 1                     # the released agent's seed (seed 0, try 40: 1.22x, 0.084 deg; docs/rl.md)
   device: cpu
   torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's

@@ -82,7 +82,8 @@ def test_saved_config_is_complete_and_reloads(ppo_run: Path):
     assert set(saved["env"]) == {f.name for f in fields(GeoSKConfig)}
     assert set(saved["train"]) == {f.name for f in fields(TrainSettings)}
     assert saved["env"]["episode_days"] == 1.0 and saved["train"]["num_envs"] == 4
-    assert saved["train"]["env_mix"] is None  # no mix: every env runs env: (tests/test_rl_mix.py)
+    # the PPO file's mix (half the envs on 6-day episodes): the smoke run goes through MixVecEnv (tests/test_rl_mix.py)
+    assert saved["train"]["env_mix"] == [{}, {"episode_days": 6.0}]
 
 
 def test_algo_keys_are_sb3_signature():

@@ -42,7 +42,7 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    cancel, so it holds still while coasting and steps with each along-track Δv (Δλ̇ = −3Δv_S/a). Why: every
    episode starts at the station point at rest in ITRF, 1.06 km above the synchronous orbit, i.e. drifting west at
    0.054°/day (``scripts/start_drift.py``); in the filtered x and ẏ alone that is a 1-km offset the network has to
-   tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md, tries 58–63).
+   tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md, tries 58–65).
 5. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.

@@ -36,8 +36,10 @@ env:
     deviation_weight: 2.0
     outside_weight: 2.0
     exit_penalty: 10.0
-    deviation_free: 0.5
+    deviation_free: 0.25
     lon_factor: 1.0
+    band: 1.0
+    band_weight: 0.0
   terminate_on_exit: true
   integrator:
     rtol: 1.0e-13
@@ -54,11 +56,19 @@ obs:
   filter_accel_sigma_mps2: 5.0e-07
   filter_bias_walk_mps2: 1.0e-07
   filter_natural_accel: true
+  ivec_sun: true
+  evec_sun: false
+  drift: true
 act:
   deadzone: 0.0
   deadzone_rescale: true
   accel_unit: next-ets
   power: 2.0
+  axis_scale:
+  - 1.0
+  - 1.0
+  - 1.0
+  w_phase: 8.0
 algo:
   name: ppo
   policy: MlpPolicy
@@ -89,7 +99,9 @@ algo:
 train:
   total_timesteps: 4000000
   num_envs: 64
-  env_mix: null
+  env_mix:
+  - {}
+  - episode_days: 6.0
   seed: 1
   device: cpu
   torch_threads: 1
@@ -106,4 +118,4 @@ train:
   checkpoint_freq: 250000
   keep_replay_buffers: 1
   log_interval: 1
-  progress_bar: false
+  progress_bar: true
