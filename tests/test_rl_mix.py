@@ -16,7 +16,7 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from agents.rl.act import ActConfig
 from agents.rl.cli import main as train_main
-from agents.rl.config import RunConfig, load_run_config
+from agents.rl.config import RunConfig, TrainSettings, load_run_config
 from agents.rl.mix import MixVecEnv, group_sizes
 from agents.rl.policy import load_rl_policy
 from agents.rl.train import _new_model, _obs_vec_env, make_train_env, make_vec_env
@@ -114,12 +114,15 @@ def _trained_params(sets: list[str]) -> list[torch.Tensor]:
 
 
 def test_without_the_key_training_is_unchanged():
-    """No ``env_mix`` (the default, null): the envs of :func:`make_vec_env` as before; a PPO trained on it equals,
-    parameter for parameter, one trained on the one-group mix of ``env:`` and on the same envs split in two groups
-    (the mix is transparent to SB3: VecNormalize, VecMonitor, the rollout buffer and the seeding)."""
-    assert load_run_config(None).train.env_mix is None and load_run_config(None, smoke=True).train.env_mix is None
-    assert not isinstance(make_train_env(load_run_config(None, smoke=True), None).venv.venv, MixVecEnv)
-    ref = _trained_params([])
+    """No ``env_mix`` (null, the TrainSettings default; configs/ppo.yaml sets a mix since try 65): the envs of
+    :func:`make_vec_env` as before; a PPO trained on it equals, parameter for parameter, one trained on the one-group
+    mix of ``env:`` and on the same envs split in two groups (the mix is transparent to SB3: VecNormalize,
+    VecMonitor, the rollout buffer and the seeding)."""
+    assert TrainSettings().env_mix is None
+    no_mix = load_run_config(None, ["train.env_mix=null"], smoke=True)
+    assert no_mix.train.env_mix is None
+    assert not isinstance(make_train_env(no_mix, None).venv.venv, MixVecEnv)
+    ref = _trained_params(["train.env_mix=null"])
     for mix in ("[{}]", "[{}, {}]"):
         got = _trained_params([f"train.env_mix={mix}"])
         assert all(torch.equal(a, b) for a, b in zip(got, ref)), mix
@@ -174,7 +177,7 @@ def test_mixed_smoke_run_trains_resumes_reloads_and_evaluates(tmp_path: Path, ca
     assert isinstance(vn, VecNormalize) and vn.obs_rms.count > 2048  # both sessions' statistics, both groups
     eutelsat = GeoSKConfig(station_lon_deg=-115.0, spacecraft="eutelsat-115wb", episode_days=1.0)
     policy = load_rl_policy(run, scenario=eutelsat)
-    assert policy.act_config == ActConfig(accel_unit="next-ets", power=2)  # power 2 from configs/ppo.yaml
+    assert policy.act_config == ActConfig(accel_unit="next-ets", power=2, w_phase=8)  # power, w_phase: configs/ppo.yaml
     assert policy.pipeline.act.scale == pytest.approx(1 / 4.49, rel=1e-2)
     assert policy.env_config.station_lon_deg == -115.0  # the scenario's, not a group's
     out_dir = tmp_path / "ev"

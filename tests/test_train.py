@@ -108,15 +108,16 @@ def test_default_configs_list_every_key():
         raw = yaml.safe_load((REPO / path).read_text())
         assert set(raw["algo"]) <= {f.name for f in fields(cls)}, path
         assert set(ALGO_DEFAULTS[raw["algo"]["name"]]) <= set(raw["algo"]), path  # every departure from SB3 shown
-        # every key shown, but train.env_mix (a list of mappings) only as a commented example in configs/ppo.yaml
+        # every key shown, but train.env_mix (a list of mappings) only in configs/ppo.yaml
         assert set(raw["train"]) | {"env_mix"} == {f.name for f in fields(TrainSettings)}, path
         assert set(raw["obs"]) == {f.name for f in fields(ObsConfig)}, path
         assert set(raw["act"]) == {f.name for f in fields(ActConfig)}, path
         cfg = load_run_config(REPO / path)
         assert cfg.algo.name == raw["algo"]["name"]
-    # the PPO file's algorithm and observation sections are the dataclass defaults (the documented defaults)
+    # the PPO file's algorithm section is the dataclass defaults (the documented defaults), its observation section
+    # too but for the released PPO's two extra inputs (docs/rl.md try 65)
     ppo = load_run_config(REPO / "configs/ppo.yaml")
-    assert ppo.algo == PPOConfig() and ppo.obs == ObsConfig()
+    assert ppo.algo == PPOConfig() and ppo.obs == ObsConfig(ivec_sun=True, drift=True)
 
 
 def test_default_configs_train_the_released_agents():
@@ -218,16 +219,16 @@ def test_space_mismatch_is_a_clear_error(ppo_run: Path, tmp_path: Path):
     other.mkdir()
     shutil.copy(ppo_run / "config.yaml", other / "config.yaml")
     PPO("MlpPolicy", gym.make("Pendulum-v1"), n_steps=64, device="cpu").save(str(other / "model.zip"))
-    with pytest.raises(ValueError, match=r"observation space Box\(.*\(3,\).*does not match.*\(22,\)"):
+    with pytest.raises(ValueError, match=r"observation space Box\(.*\(3,\).*does not match.*\(25,\)"):
         load_rl_policy(other)
-    # the same network, but a config whose pipeline gives another input (no filter: 19 entries)
+    # the same network, but a config whose pipeline gives another input (no filter: 19 + ivec 2 + drift 1 entries)
     nofilter = tmp_path / "nofilter"
     nofilter.mkdir()
     shutil.copy(ppo_run / "model.zip", nofilter / "model.zip")
     cfg = yaml.safe_load((ppo_run / "config.yaml").read_text())
     cfg["obs"]["filter"] = "none"
     (nofilter / "config.yaml").write_text(yaml.safe_dump(cfg))
-    with pytest.raises(ValueError, match=r"\(22,\).*does not match.*\(19,\)"):
+    with pytest.raises(ValueError, match=r"\(25,\).*does not match.*\(22,\)"):
         load_rl_policy(nofilter)
     # and against an env whose action space differs
     policy = load_rl_policy(ppo_run)
