@@ -34,6 +34,8 @@ reward:
   exit_penalty: 10.0
   deviation_free: 0.0          # free band (fraction of the half-width) inside which the deviation costs nothing
   lon_factor: 1.0              # weight of the longitude deviation term relative to the latitude one
+  band: 1.0                    # target band (fraction of the half-width): each axis beyond it costs band_weight per step
+  band_weight: 0.0             # 0: no band term
 terminate_on_exit: true
 integrator:
   rtol: 1.0e-13
