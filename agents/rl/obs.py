@@ -201,21 +201,22 @@ class ObsPipeline:
         # Ω − α☉ = −(θ + u): i cos(θ + u) = q cos θ − p sin θ, i sin(θ + u) = q sin θ + p cos θ
         return np.stack([q * cos_t - p * sin_t, -(q * sin_t + p * cos_t)], axis=1)
 
+    def _curvilinear_x_m(self, rel_m: np.ndarray) -> np.ndarray:
+        """(N,) x in the curvilinear sense (the radius minus r₀): the Cartesian R offset of a point along the arc is
+        −y²/(2a), 130 m in 3x at 60 km along-track (1.7 % of e = 2e-4 in tests/test_rl_ivec.py without it)."""
+        return rel_m[:, 0] + rel_m[:, 1] ** 2 / (2.0 * self.station_radius_m)
+
     def drift_rate(self, rel_m: np.ndarray, rel_rot_mps: np.ndarray) -> np.ndarray:
         """(N,) mean longitude drift rate [rad/s] from the relative state (module docstring, item 4)."""
         a, n = self.station_radius_m, OMEGA_STATION
-        x_m = rel_m[:, 0] + rel_m[:, 1] ** 2 / (2.0 * a)  # curvilinear x, as in evec_sun
-        delta_a = 4.0 * (x_m - self.x_eq_m) + 2.0 * rel_rot_mps[:, 1] / n
+        delta_a = 4.0 * (self._curvilinear_x_m(rel_m) - self.x_eq_m) + 2.0 * rel_rot_mps[:, 1] / n
         return -1.5 * n * delta_a / a
 
     def evec_sun(self, rel_m: np.ndarray, rel_rot_mps: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """(N, 2) eccentricity vector e·(cos(ϖ − α☉), sin(ϖ − α☉)) from the relative state (station RSW [m], rotating-
         frame velocity [m/s]) and the Sun's direction in the station frame (module docstring, item 3)."""
         a, n = self.station_radius_m, OMEGA_STATION
-        # x in the curvilinear sense (the radius minus r₀): the Cartesian R offset of a point along the arc is
-        # −y²/(2a), 130 m in 3x at 60 km along-track (1.7 % of e = 2e-4 in tests/test_rl_ivec.py without it)
-        x_m = rel_m[:, 0] + rel_m[:, 1] ** 2 / (2.0 * a)
-        p = (3.0 * (x_m - self.x_eq_m) + 2.0 * rel_rot_mps[:, 1] / n) / a   # e cos M
+        p = (3.0 * (self._curvilinear_x_m(rel_m) - self.x_eq_m) + 2.0 * rel_rot_mps[:, 1] / n) / a   # e cos M
         q = rel_rot_mps[:, 0] / (n * a)                              # e sin M
         cos_t, sin_t = sun_azimuth(obs)
         # ϖ − α☉ = −(θ + M)
