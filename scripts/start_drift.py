@@ -56,7 +56,10 @@ def main(argv=None) -> int:
     if args.hours <= 0 or args.every <= 0:
         ap.error(f"--hours and --every must be > 0, got {args.hours} and {args.every}")
 
-    base = None if args.scenario == "default" else load_scenario(args.scenario).config
+    try:
+        base = None if args.scenario == "default" else load_scenario(args.scenario).config
+    except ValueError as exc:  # names the bad scenario and lists the valid ones
+        ap.error(str(exc))
     env = GeoSKEnv(evaluation_config(base, args.hours / 24.0 + 0.1, injection="none"))
     c = env.config
     p = cw_start_prediction(c)

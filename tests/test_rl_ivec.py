@@ -40,7 +40,7 @@ def test_bad_w_phase_names_the_value(raw, message):
         ActConfig.from_dict(raw)
 
 
-@pytest.mark.parametrize("name", ["ivec_sun", "evec_sun"])
+@pytest.mark.parametrize("name", ["ivec_sun", "evec_sun", "drift"])
 def test_bad_vec_sun_names_the_value(name):
     with pytest.raises(ValueError, match=rf"obs {name} must be true or false, got 'yes'"):
         ObsConfig.from_dict({name: "yes"})

@@ -51,3 +51,6 @@ def test_cli_prints_the_figures(capsys):
     assert "x_eq = -1058" in out and "CW drift -0.054" in out
     with pytest.raises(SystemExit):
         start_drift.main(["--hours", "0"])
+    with pytest.raises(SystemExit):
+        start_drift.main(["--scenario", "val-143e-2052"])
+    assert "unknown scenario 'val-143e-2052'" in capsys.readouterr().err
