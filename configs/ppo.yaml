@@ -33,6 +33,8 @@ act:                          # network action -> env action; the same transform
   w_phase: 8.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
                               # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off); N-S efficiency
                               # 0.92-0.93 per day against the throttle agent's 0.85 (tries 46-49)
+  s_phase: 0.0                # k > 0: two more network outputs, a direction for the eccentricity vector, flown as
+                              # along-track arcs B·sign(c)|c|^k added to the S throttle (0: off; needs obs.evec_sun)
 algo:                         # any keyword of SB3's PPO (the run's config.yaml lists them all); shown: ours
   name: ppo
   policy: MlpPolicy

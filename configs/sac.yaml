@@ -29,6 +29,8 @@ act:                          # network action -> env action; the same transform
   axis_scale: [1.0, 1.0, 1.0]   # R, S, W components times these, each in [0, 1] (0 removes an axis)
   w_phase: 0.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
                               # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off)
+  s_phase: 0.0                # k > 0: two more network outputs, a direction for the eccentricity vector, flown as
+                              # along-track arcs B·sign(c)|c|^k added to the S throttle (0: off; needs obs.evec_sun)
 algo:                         # any keyword of SB3's SAC (the run's config.yaml lists them all); shown: ours
   name: sac
   policy: MlpPolicy

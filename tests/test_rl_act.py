@@ -58,7 +58,7 @@ def test_run_config_act_section_validated_and_saved():
     assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets", power=2, w_phase=8)
     d = cfg.to_dict()
     assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
-                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 8.0}
+                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 8.0, "s_phase": 0.0}
     assert RunConfig.from_dict(d) == cfg
     assert ActConfig() == ActConfig(0.0, True, None, 1.0, (1, 1, 1), 0.0)  # the class default: the env action unchanged
     assert load_run_config(None).act == ActConfig(power=2, accel_unit="next-ets", w_phase=8)  # the released PPO's
@@ -152,24 +152,26 @@ def test_observation_thrust_entries_in_the_agent_unit():
 
 
 def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
-    """train.py with an act section → config.yaml holds it → RLPolicy flies it on Eutelsat with the scale of
-    Eutelsat's F/m0, and its actions are the transform of the network's."""
+    """train.py with an act section (s_phase: a 5-component network action) → config.yaml holds it → RLPolicy
+    flies it on Eutelsat with the scale of Eutelsat's F/m0, and its actions are the transform of the network's."""
     res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
                           "act", "--set", "act.deadzone=0.3", "--set", "act.accel_unit=next-ets",
                           "--set", "act.power=2", "--set", "act.axis_scale=[0,0.5,1]", "--set", "act.w_phase=4",
-                          "--set", "obs.ivec_sun=true", "--set", "algo.learning_rate=lin_3e-4"],
+                          "--set", "act.s_phase=3", "--set", "obs.ivec_sun=true", "--set", "obs.evec_sun=true", "--set", "algo.learning_rate=lin_3e-4"],
                          cwd=REPO, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout + res.stderr
     run = tmp_path / "act"
     saved = yaml.safe_load((run / "config.yaml").read_text())
     assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
-                            "axis_scale": [0.0, 0.5, 1.0], "w_phase": 4.0}
+                            "axis_scale": [0.0, 0.5, 1.0], "w_phase": 4.0, "s_phase": 3.0}
     assert saved["obs"]["ivec_sun"] is True
     assert saved["algo"]["learning_rate"] == "lin_0.0003"
     home = load_rl_policy(run)
     assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets", power=2, axis_scale=(0, 0.5, 1),
-                                        w_phase=4)
-    assert home.pipeline.act.scale == 1.0 and home.pipeline.names[-3:] == ("ivec_sun_x", "ivec_sun_y", "drift")
+                                        w_phase=4, s_phase=3)
+    assert home.model.action_space.shape == (5,)  # s_phase: R, S, W and the e-vector direction
+    assert home.pipeline.act.scale == 1.0 and home.pipeline.names[-5:] == ("ivec_sun_x", "ivec_sun_y", "evec_sun_x",
+                                                                         "evec_sun_y", "drift")
     # the linear schedule went through SB3's save and load: 3e-4 at the start, 0 at the end
     assert home.model.lr_schedule(1.0) == pytest.approx(3e-4) and home.model.lr_schedule(0.0) == 0.0
     away = load_rl_policy(run, scenario=EUTELSAT.with_overrides(station_lon_deg=-115.0))

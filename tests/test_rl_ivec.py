@@ -219,3 +219,82 @@ def test_drift_measures_the_mean_longitude_drift_and_holds_still_while_coasting(
     assert np.mean(drift) == pytest.approx(slope, abs=tol)
     # an along-track δv changes the drift by −3δv/a (δa = 2δv/n)
     assert np.mean(drift) - at_rest == pytest.approx(-3.0 * dv_s / cfg.station_radius_m, abs=tol)
+
+
+@pytest.mark.parametrize("raw, message", [
+    ({"s_phase": 0.5}, r"s_phase must be 0 \(off\) or a number in \[1, 20\], got 0.5"),
+    ({"s_phase": 21}, r"s_phase must be .*got 21"),
+    ({"s_phase": float("nan")}, r"s_phase must be .*got nan"),
+])
+def test_bad_s_phase_names_the_value(raw, message):
+    with pytest.raises(ValueError, match=message):
+        ActConfig.from_dict(raw)
+
+
+def test_s_phase_widens_the_network_action_and_names_a_wrong_shape():
+    t = ActTransform(_env_config(), ActConfig(w_phase=8, s_phase=4))
+    assert t.n_actions == 5 and t.action_space.shape == (5,)
+    assert ActTransform(_env_config(), ActConfig(w_phase=8)).action_space.shape == (3,)
+    with pytest.raises(ValueError, match=r"5 components each \(R, S, W, e_x, e_y\), got shape \(2, 3\)"):
+        t.to_env(np.zeros((2, 3)), np.zeros((2, OBS_DIM)))
+    with pytest.raises(ValueError, match=r"s_phase needs the step's observation"):
+        ActTransform(_env_config(), ActConfig(s_phase=4)).to_env(np.zeros((1, 5)))
+
+
+@pytest.mark.parametrize("k", [2.0, 8.0])
+def test_s_phase_math(k):
+    """Over one orbit (the Sun fixed), the e-arcs alone put zero net along-track Δv (no drift change) and move the
+    eccentricity vector (∝ Σ a_S·(cos ψ, sin ψ)) along ε with the Wallis efficiency; the S throttle adds to them,
+    clipped to [-1, 1]; the W arcs are unchanged."""
+    psi = np.linspace(0.0, 2 * np.pi, 20_001)[:-1]
+    obs = np.zeros((len(psi), OBS_DIM))
+    obs[:, OBS_SUN.start] = np.cos(psi) * 0.92
+    obs[:, OBS_SUN.start + 1] = -np.sin(psi) * 0.92
+    psi_e = -2.2
+    eps = 0.6 * np.array([np.cos(psi_e), np.sin(psi_e)])
+    net = np.tile([0.0, 0.0, 0.5, eps[0], eps[1]], (len(psi), 1))
+    env_a = ActTransform(_env_config(), ActConfig(w_phase=4, s_phase=k)).to_env(net, obs)
+    a_s = env_a[:, 1]
+    assert abs(np.sum(a_s)) < 1e-9 * np.sum(np.abs(a_s))  # +S and -S arcs cancel: no net drift change
+    assert np.max(np.abs(a_s)) == pytest.approx(0.6, rel=1e-6)
+    mid = psi + np.pi * 1800.0 / 86400.0
+    move = np.array([np.sum(a_s * np.cos(mid)), np.sum(a_s * np.sin(mid))])
+    assert np.arctan2(move[1], move[0]) == pytest.approx(psi_e, abs=1e-9)
+    assert np.hypot(*move) / np.sum(np.abs(a_s)) == pytest.approx(_wallis(k), rel=1e-6)
+    w_only = ActTransform(_env_config(), ActConfig(w_phase=4)).to_env(net[:, :3], obs)
+    np.testing.assert_array_equal(env_a[:, 2], w_only[:, 2])
+    # the throttle adds to the arcs (power 2 on both), and the sum is clipped to full thrust
+    both = ActTransform(_env_config(), ActConfig(s_phase=k, power=2)).to_env(
+        np.tile([0.0, 0.5, 0.0, eps[0], eps[1]], (len(psi), 1)), obs)
+    c_e = np.cos(mid - psi_e)
+    np.testing.assert_allclose(both[:, 1], np.clip(0.25 + 0.36 * np.sign(c_e) * np.abs(c_e) ** k, -1, 1), atol=1e-6)
+    full = ActTransform(_env_config(), ActConfig(s_phase=k)).to_env(np.array([[0.0, 0.9, 0.0, 1.0, 0.0]]), obs[:1])
+    assert full[0, 1] <= 1.0
+
+
+def test_s_phase_arcs_move_the_measured_eccentricity_vector_along_the_command():
+    """Through the act transform on the propagator for two days with a fixed ε and S throttle 0: the measured
+    eccentricity vector moves along ε (within 3°) by 2η·Σ|Δv_S|/v (within 5 %) and the mean drift stays within
+    2 % of what the same Σ|Δv_S| would give in one direction (the arcs cancel)."""
+    k, psi_e = 4.0, 0.8
+    cfg = _env_config(injection="none")
+    pipe = ObsPipeline(cfg, ObsConfig(filter="none", evec_sun=True, drift=True), ActConfig(s_phase=k))
+    assert pipe.act.action_space.shape == (5,)
+    env = gym.make("GeoSK-v0", config=cfg)
+    obs, info = env.reset(seed=0)
+    start, _ = pipe.transform(obs, pipe.initial_state(1))
+    net = np.array([0.0, 0.0, 0.0, np.cos(psi_e), np.sin(psi_e)])
+    dv_s_abs = 0.0
+    for _ in range(96):
+        a = pipe.act.to_env(net[None], obs[None])[0].astype(np.float32)
+        assert a[0] == 0.0 and a[2] == 0.0
+        obs, _, _, _, info = env.step(a)
+        dv_s_abs += info["dv_mps"]
+    end, _ = pipe.transform(obs, pipe.initial_state(1))
+    move = (end[0, -3:-1] - start[0, -3:-1]) * np.radians(cfg.window.lon_halfwidth_deg) / 2.0
+    assert abs(np.angle(np.exp(1j * (np.arctan2(move[1], move[0]) - psi_e)))) < np.radians(3.0)
+    v = cfg.station_radius_m * OMEGA_STATION
+    assert np.hypot(*move) == pytest.approx(2.0 * _wallis(k) * dv_s_abs / v, rel=0.05)
+    drift_scale = np.radians(cfg.window.lon_halfwidth_deg) / 86400.0  # obs.drift unit: half-widths per day
+    one_way = 3.0 * dv_s_abs / cfg.station_radius_m  # |Δλ̇| [rad/s] of the same Δv all in one direction
+    assert abs(end[0, -1] - start[0, -1]) * drift_scale < 0.02 * one_way

@@ -237,8 +237,17 @@ def test_space_mismatch_is_a_clear_error(ppo_run: Path, tmp_path: Path):
         observation_space = gym.spaces.Box(-1, 1, (OBS_DIM,), np.float32)
         action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
 
-    with pytest.raises(ValueError, match=r"action space Box.*\(3,\).*does not match.*\(2,\)"):
+    with pytest.raises(ValueError, match=r"expected a GeoSK-v0 action space of shape \(3,\), got Box.*\(2,\)"):
         policy.check_env(FakeEnv())
+    # a config whose act section widens the network action (s_phase: 5 components) on a 3-action network
+    wide = tmp_path / "wide"
+    wide.mkdir()
+    shutil.copy(ppo_run / "model.zip", wide / "model.zip")
+    cfg = yaml.safe_load((ppo_run / "config.yaml").read_text())
+    cfg["act"]["s_phase"] = 4.0
+    (wide / "config.yaml").write_text(yaml.safe_dump(cfg))
+    with pytest.raises(ValueError, match=r"action space Box.*\(3,\).*does not match.*\(5,\)"):
+        load_rl_policy(wide)
 
 
 # ----------------------------------------------------------------------------------------------------------------

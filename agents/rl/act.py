@@ -3,7 +3,7 @@
 Configured by the ``act:`` section of a training config (:class:`ActConfig`, saved in the run's ``config.yaml``) and
 applied identically by the training VecEnv (:class:`agents.rl.obs.GeoSKObsVecEnv`) and by
 :class:`agents.rl.policy.RLPolicy` at evaluation (both through :attr:`agents.rl.obs.ObsPipeline.act`). The network
-acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
+acts in ``Box(-1, 1, (3,))`` (RSW components; 5 with ``s_phase``); the transform, in order:
 
 1. ``deadzone`` d (0 ≤ d < 1, default 0: off), per component: ``|a| ≤ d → 0``, above ``sign(a)·(|a| − d)/(1 − d)``.
    Continuous in ``a`` and onto [-1, 1], so full thrust stays reachable; what it adds is that COASTING is a region
@@ -47,7 +47,18 @@ acts in ``Box(-1, 1, (3,))`` (RSW components); the transform, in order:
    Sun's rate (1°/day) and the drift's, not once per orbit, so the policy is near a linear map of ``ivec_sun``.
    Needs the step's observation (``to_env(actions, obs)``).
 
-All five also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
+6. ``s_phase`` k_s (default 0: off; else 1 ≤ k_s ≤ 20): the along-track thrust gets arcs for the ECCENTRICITY
+   vector, as ``w_phase`` gives the cross-track thrust for the inclination vector. The network acts in
+   ``Box(-1, 1, (5,))``: R, S, W as above plus ε = (e_x, e_y), the direction in which to move the eccentricity
+   vector in the Sun frame (the ``obs.evec_sun`` entries; the agent needs them). The along-track thrust is
+   ``clip(s + B·sign(c_e)|c_e|^k_s, −1, 1)``, s the S output (a throttle for the drift), c_e = cos(ψ − ψ_ε), ψ_ε
+   the direction of ε, B = |ε| (≤ 1), s and B through the dead zone and the power. A tangential Δv at ψ moves the
+   eccentricity vector by 2Δv/v along (cos ψ, sin ψ) and the mean longitude drift by −3Δv/a whatever ψ (Gauss's
+   equations; Soop §5.4), so the arcs, +S about ψ_ε and −S half a day later, move e along ε and leave the drift
+   alone: the E–W job split in the two quantities it controls, where the throttle agents spent 5–11 m/s/yr along
+   S against the MPC's 2.0 (docs/rl.md). Checked on the propagator in ``tests/test_rl_ivec.py``.
+
+All six also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
 acceleration is ``|a|·F/m``, the quantity scaled.
 """
 from __future__ import annotations
@@ -56,6 +67,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Mapping
 
 import numpy as np
+from gymnasium import spaces
 
 from geosk_env.config import GeoSKConfig, dataclass_from_mapping
 from geosk_env.dynamics.propagator import SPACECRAFT_PRESETS
@@ -96,6 +108,7 @@ class ActConfig:
     power: float = 1.0           # per component sign(a)|a|^power after the dead zone (1: off)
     axis_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)  # R, S, W components times these, each in [0, 1]
     w_phase: float = 0.0         # k > 0: cross-track arcs A·sign(c)|c|^k at the phase the agent picks (0: off)
+    s_phase: float = 0.0         # k > 0: two more outputs, along-track arcs that move the e-vector (0: off)
 
     def __post_init__(self):
         d = self.deadzone
@@ -125,6 +138,8 @@ class ActConfig:
         object.__setattr__(self, "axis_scale", ax)
         bad_k = f"act w_phase must be 0 (off) or a number in [1, 20], got {self.w_phase!r}"
         object.__setattr__(self, "w_phase", _number(self.w_phase, lambda k: k == 0.0 or 1.0 <= k <= 20.0, bad_k, bad_k))
+        bad_s = f"act s_phase must be 0 (off) or a number in [1, 20], got {self.s_phase!r}"
+        object.__setattr__(self, "s_phase", _number(self.s_phase, lambda k: k == 0.0 or 1.0 <= k <= 20.0, bad_s, bad_s))
         u = self.accel_unit
         if u is None:
             return
@@ -166,39 +181,67 @@ class ActTransform:
         # env action per network action: 1 if the unit is the spacecraft's own F/m0
         self.scale = 1.0 if unit is None else unit / self.spacecraft_accel_mps2
         self.axis_scale = np.asarray(self.config.axis_scale, dtype=np.float64)
-        # w_phase: ψ = l − α☉ advances by 2π per solar day; the arc is placed by its value at mid-step
+        # w_phase, s_phase: ψ = l − α☉ advances by 2π per solar day; the arc is placed by its value at mid-step
         half_step = np.pi * float(env_config.control_interval_s) / SOLAR_DAY_S
         self._mid_rot = (np.cos(half_step), np.sin(half_step))
         self.identity = (self.config.deadzone == 0.0 and self.scale == 1.0 and self.config.power == 1.0
-                         and bool(np.all(self.axis_scale == 1.0)) and self.config.w_phase == 0.0)
+                         and bool(np.all(self.axis_scale == 1.0)) and self.config.w_phase == 0.0
+                         and self.config.s_phase == 0.0)
+
+    @property
+    def n_actions(self) -> int:
+        """Components of the network action: 3 (R, S, W), or 5 with ``s_phase`` (R, S, W, e_x, e_y)."""
+        return 5 if self.config.s_phase > 0.0 else 3
+
+    @property
+    def action_space(self) -> spaces.Box:
+        """The space the network acts in (the env's is always ``Box(-1, 1, (3,))``)."""
+        return spaces.Box(-1.0, 1.0, (self.n_actions,), np.float32)
 
     def to_env(self, actions: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
-        """Network actions (N, 3) (clipped to [-1, 1] as SB3 does) → env actions (N, 3), in the input's float dtype
-        (float32 from SB3; the identity then passes SB3's actions to the env unchanged, bit for bit). ``obs``: the
-        env observations (N, 19) the actions answer, needed with ``w_phase`` (the Sun's direction)."""
+        """Network actions (N, :attr:`n_actions`) (clipped to [-1, 1] as SB3 does) → env actions (N, 3), in the
+        input's float dtype (float32 from SB3; the identity then passes SB3's actions to the env unchanged, bit for
+        bit). ``obs``: the env observations (N, 19) the actions answer, needed with ``w_phase`` and ``s_phase`` (the
+        Sun's direction)."""
         arr = np.asarray(actions)
         dtype = arr.dtype if np.issubdtype(arr.dtype, np.floating) else np.float32
-        a = np.clip(arr.reshape(-1, 3), -1.0, 1.0)
+        n = self.n_actions
+        if arr.size % n or (arr.ndim > 1 and arr.shape[-1] != n):
+            raise ValueError(f"act: network actions must have {n} components each "
+                             f"({'R, S, W, e_x, e_y' if n == 5 else 'R, S, W'}), got shape {arr.shape}")
+        a = np.clip(arr.reshape(-1, n), -1.0, 1.0)
         if self.identity:
             return a.astype(dtype, copy=False)
         a = a.astype(np.float64)
-        k = self.config.w_phase
-        if k > 0.0:
+        k, k_s = self.config.w_phase, self.config.s_phase
+        if k > 0.0 or k_s > 0.0:
+            name = "w_phase" if k > 0.0 else "s_phase"
             if obs is None:
-                raise ValueError("act w_phase needs the step's observation: to_env(actions, obs)")
+                raise ValueError(f"act {name} needs the step's observation: to_env(actions, obs)")
             obs = np.asarray(obs, dtype=np.float64).reshape(-1, OBS_DIM)
             if len(obs) != len(a):
-                raise ValueError(f"act w_phase: {len(a)} actions but {len(obs)} observations")
-            w_x, w_y = a[:, 2], a[:, 0]
-            amp = np.minimum(np.hypot(w_x, w_y), 1.0)
+                raise ValueError(f"act {name}: {len(a)} actions but {len(obs)} observations")
             sun_r, sun_s = obs[:, OBS_SUN.start], obs[:, OBS_SUN.start + 1]
-            h = np.hypot(sun_r, sun_s) * np.maximum(np.hypot(w_x, w_y), 1e-300)
+            sun_h = np.hypot(sun_r, sun_s)
             # cos(psi - psi_w), psi = l - alpha_sun = -theta: (cos psi, sin psi) = (sun_R, -sun_S) / |.|, then
             # advanced by half a step
             cr, sr = self._mid_rot
             cos_psi, sin_psi = sun_r * cr + sun_s * sr, sun_r * sr - sun_s * cr
+        if k > 0.0:
+            w_x, w_y = a[:, 2], a[:, 0]
+            amp = np.minimum(np.hypot(w_x, w_y), 1.0)
+            h = sun_h * np.maximum(np.hypot(w_x, w_y), 1e-300)
             c = (w_x * cos_psi + w_y * sin_psi) / h
-            a = np.stack([np.zeros_like(amp), a[:, 1], amp], axis=1)  # R: 0; W: the amplitude, shaped below
+            a3 = np.stack([np.zeros_like(amp), a[:, 1], amp], axis=1)  # R: 0; W: the amplitude, shaped below
+        else:
+            a3 = a[:, :3]
+        if k_s > 0.0:
+            e_x, e_y = a[:, 3], a[:, 4]
+            amp_e = np.minimum(np.hypot(e_x, e_y), 1.0)
+            c_e = (e_x * cos_psi + e_y * sin_psi) / (sun_h * np.maximum(np.hypot(e_x, e_y), 1e-300))
+            a = np.concatenate([a3, amp_e[:, None]], axis=1)  # the e-arc amplitude, shaped below like the others
+        else:
+            a = a3
         d = self.config.deadzone
         if d > 0.0 and self.config.deadzone_rescale:
             a = np.sign(a) * np.maximum(np.abs(a) - d, 0.0) / (1.0 - d)
@@ -208,7 +251,9 @@ class ActTransform:
             a = np.sign(a) * np.abs(a) ** self.config.power
         if k > 0.0:
             a[:, 2] *= np.sign(c) * np.abs(c) ** k
-        return (a * (self.axis_scale * self.scale)).astype(dtype)
+        if k_s > 0.0:  # the along-track throttle (drift) plus the e-vector arcs (+S about psi_e, -S half a day later)
+            a[:, 1] = np.clip(a[:, 1] + a[:, 3] * np.sign(c_e) * np.abs(c_e) ** k_s, -1.0, 1.0)
+        return (a[:, :3] * (self.axis_scale * self.scale)).astype(dtype)
 
     def obs_to_agent(self, x: np.ndarray, thrust_idx: np.ndarray) -> np.ndarray:
         """Network input entries ``thrust_idx`` (in units of the flown spacecraft's F/m₀) → the agent's unit."""

@@ -239,7 +239,7 @@ class GeoSKObsVecEnv(VecEnvWrapper):
     """
 
     def __init__(self, venv: VecEnv, pipeline: ObsPipeline, reset_seed: int | None = None):
-        super().__init__(venv, observation_space=pipeline.observation_space())
+        super().__init__(venv, observation_space=pipeline.observation_space(), action_space=pipeline.act.action_space)
         self.pipeline = pipeline
         self.reset_seed = reset_seed
         self._state = pipeline.initial_state(self.num_envs)

@@ -69,7 +69,7 @@ class RLPolicy(Policy):
         self.name = name
         self.algo = algo
         self._deterministic = True  # set by each predict() call for _act
-        self.check_spaces(self.pipeline.observation_space(), spaces.Box(-1.0, 1.0, (3,), np.float32))
+        self.check_spaces(self.pipeline.observation_space(), self.pipeline.act.action_space)
 
     @property
     def policy_env(self) -> dict[str, Any]:
@@ -89,7 +89,7 @@ class RLPolicy(Policy):
                              f"does not match the env's (after the obs pipeline) {_one_line(observation_space)}")
         if self.model.action_space != action_space:
             raise ValueError(f"{self.name}: the model's action space {_one_line(self.model.action_space)} does not "
-                             f"match the env's {_one_line(action_space)}")
+                             f"match the one its config's act section gives {_one_line(action_space)}")
 
     def check_env(self, env: Any) -> None:
         """Check the model against a GeoSK-v0 env (single or vector: its single observation/action spaces)."""
@@ -98,7 +98,10 @@ class RLPolicy(Policy):
         if obs_space.shape != (OBS_DIM,):
             raise ValueError(f"{self.name}: expected a GeoSK-v0 observation space of shape ({OBS_DIM},), "
                              f"got {obs_space}")
-        self.check_spaces(self.pipeline.observation_space(), act_space)
+        if act_space.shape != (3,):
+            raise ValueError(f"{self.name}: expected a GeoSK-v0 action space of shape (3,), got {act_space}")
+        # the network's own action space (5 components with act.s_phase) is mapped onto the env's by the act transform
+        self.check_spaces(self.pipeline.observation_space(), self.pipeline.act.action_space)
 
     def initial_state(self, n: int) -> np.ndarray:
         return self.pipeline.initial_state(n)
