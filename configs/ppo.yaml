@@ -35,6 +35,7 @@ act:                          # network action -> env action; the same transform
                               # 0.92-0.93 per day against the throttle agent's 0.85 (tries 46-49)
   s_phase: 0.0                # k > 0: two more network outputs, a direction for the eccentricity vector, flown as
                               # along-track arcs B·sign(c)|c|^k added to the S throttle (0: off; needs obs.evec_sun)
+  w_smooth_days: 0.0          # tau > 0 (days): the arcs fly an exponential average of w, shown to the network (0: off)
 algo:                         # any keyword of SB3's PPO (the run's config.yaml lists them all); shown: ours
   name: ppo
   policy: MlpPolicy

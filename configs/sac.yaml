@@ -31,6 +31,7 @@ act:                          # network action -> env action; the same transform
                               # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off)
   s_phase: 0.0                # k > 0: two more network outputs, a direction for the eccentricity vector, flown as
                               # along-track arcs B·sign(c)|c|^k added to the S throttle (0: off; needs obs.evec_sun)
+  w_smooth_days: 0.0          # tau > 0 (days): the arcs fly an exponential average of w, shown to the network (0: off)
 algo:                         # any keyword of SB3's SAC (the run's config.yaml lists them all); shown: ours
   name: sac
   policy: MlpPolicy

@@ -58,7 +58,7 @@ def test_run_config_act_section_validated_and_saved():
     assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets", power=2, w_phase=8)
     d = cfg.to_dict()
     assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
-                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 8.0, "s_phase": 0.0}
+                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 8.0, "s_phase": 0.0, "w_smooth_days": 0.0}
     assert RunConfig.from_dict(d) == cfg
     assert ActConfig() == ActConfig(0.0, True, None, 1.0, (1, 1, 1), 0.0)  # the class default: the env action unchanged
     assert load_run_config(None).act == ActConfig(power=2, accel_unit="next-ets", w_phase=8)  # the released PPO's
@@ -163,7 +163,7 @@ def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
     run = tmp_path / "act"
     saved = yaml.safe_load((run / "config.yaml").read_text())
     assert saved["act"] == {"deadzone": 0.3, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
-                            "axis_scale": [0.0, 0.5, 1.0], "w_phase": 4.0, "s_phase": 3.0}
+                            "axis_scale": [0.0, 0.5, 1.0], "w_phase": 4.0, "s_phase": 3.0, "w_smooth_days": 0.0}
     assert saved["obs"]["ivec_sun"] is True
     assert saved["algo"]["learning_rate"] == "lin_0.0003"
     home = load_rl_policy(run)

@@ -298,3 +298,83 @@ def test_s_phase_arcs_move_the_measured_eccentricity_vector_along_the_command():
     drift_scale = np.radians(cfg.window.lon_halfwidth_deg) / 86400.0  # obs.drift unit: half-widths per day
     one_way = 3.0 * dv_s_abs / cfg.station_radius_m  # |Δλ̇| [rad/s] of the same Δv all in one direction
     assert abs(end[0, -1] - start[0, -1]) * drift_scale < 0.02 * one_way
+
+
+@pytest.mark.parametrize("raw, message", [
+    ({"w_phase": 8, "w_smooth_days": 0.01}, r"w_smooth_days must be 0 \(off\) or a number of days in \[0.05, 10\], "
+                                            r"got 0.01"),
+    ({"w_phase": 8, "w_smooth_days": "slow"}, r"w_smooth_days must be .*got 'slow'"),
+    ({"w_smooth_days": 1.0}, r"w_smooth_days 1 smooths the w_phase command: set act.w_phase"),
+])
+def test_bad_w_smooth_names_the_value(raw, message):
+    with pytest.raises(ValueError, match=message):
+        ActConfig.from_dict(raw)
+
+
+def test_w_smooth_averages_the_arc_command_and_the_network_sees_it():
+    """act.w_smooth_days: a fresh episode flies the network's w; then the flown command closes the gap to a constant
+    w by 1 − exp(−Δt/τ) per step; a w that turns ±30° once a day is flown turned by 30°/√(1 + (2πτ/day)²) (the
+    first-order filter's gain, within 5 % for τ = 1 day); the network input ends with the command flown at the
+    last step; flying without the pipeline's state is an error."""
+    cfg = _env_config(episode_days=20.0)
+    tau = 1.0
+    pipe = ObsPipeline(cfg, ObsConfig(ivec_sun=True), ActConfig(w_phase=8, w_smooth_days=tau))
+    assert pipe.names[-2:] == ("w_flown_x", "w_flown_y") and pipe.state_dim == pipe.filter_dim + 3
+    with pytest.raises(ValueError, match=r"w_smooth_days needs the smoothed command"):
+        pipe.act.to_env(np.zeros((1, 3)), np.zeros((1, OBS_DIM)))
+    obs = np.zeros((1, OBS_DIM))
+    obs[0, OBS_SUN.start] = 1.0
+    state = pipe.initial_state(1)
+    x, state = pipe.transform(obs, state)
+    assert np.all(x[0, -2:] == 0.0)  # nothing flown yet
+    _, state = pipe.to_env(np.array([[0.2, 0.0, 0.4]]), obs, state)  # (R = w_y, S, W = w_x)
+    np.testing.assert_allclose(state[0, -3:], [0.4, 0.2, 1.0])  # the first step flies the network's w
+    x, state = pipe.transform(obs, state)
+    np.testing.assert_allclose(x[0, -2:], [0.4, 0.2], rtol=1e-6)
+    g = 1.0 - np.exp(-cfg.control_interval_s / (tau * 86400.0))
+    for _ in range(10):
+        _, state = pipe.to_env(np.array([[0.0, 0.0, 1.0]]), obs, state)
+    np.testing.assert_allclose(state[0, -3:-1], [1.0 - 0.6 * (1 - g) ** 10, 0.2 * (1 - g) ** 10], rtol=1e-9)
+    # a daily ±30° wobble of the direction, after 10 days (the transient gone): the flown direction swings less
+    steps = 48 * 12
+    t = np.arange(steps) * cfg.control_interval_s / 86400.0
+    ang = np.radians(30.0) * np.sin(2 * np.pi * t)
+    state = pipe.initial_state(1)
+    flown = []
+    for a in ang:
+        _, state = pipe.to_env(np.array([[0.8 * np.sin(a), 0.0, 0.8 * np.cos(a)]]), obs, state)
+        flown.append(np.arctan2(state[0, -2], state[0, -3]))
+    swing = np.ptp(np.degrees(flown[-96:])) / 2.0
+    assert swing == pytest.approx(30.0 / np.sqrt(1.0 + (2 * np.pi * tau) ** 2), rel=0.05)
+
+
+def test_smoke_train_and_evaluate_with_w_smooth(tmp_path):
+    """train.py → evaluate.py with act.w_smooth_days: the saved agent flies its averaged command (its input ends
+    with what it flew at the last step) through RLPolicy, and evaluate.py runs it."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from agents.rl.policy import load_rl_policy
+
+    repo = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, str(repo / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
+                          "smooth", "--set", "act.w_phase=8", "--set", "act.w_smooth_days=0.5", "--set",
+                          "obs.ivec_sun=true"], cwd=repo, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    pol = load_rl_policy(tmp_path / "smooth")
+    assert pol.pipeline.names[-2:] == ("w_flown_x", "w_flown_y")
+    env = gym.make("GeoSK-v0", config=pol.env_config)
+    obs, _ = env.reset(seed=3)
+    pol.reset()
+    state = pol.initial_state(1)
+    for _ in range(5):
+        a, state = pol._act(obs[None], state)
+        assert np.all(np.isfinite(a)) and state[0, -1] == 1.0
+        obs, *_ = env.step(a[0])
+        raw, _ = pol.pipeline.transform(obs[None], state.copy())  # before the normalizer
+        np.testing.assert_allclose(raw[0, -2:], state[0, -3:-1], rtol=1e-6)
+    ev = subprocess.run([sys.executable, str(repo / "evaluate.py"), "--policy", str(tmp_path / "smooth"), "--days",
+                         "0.5", "--seeds", "0", "--no-traces", "--no-report", "--quiet", "--out", str(tmp_path / "ev")],
+                        cwd=repo, capture_output=True, text=True, timeout=240)
+    assert ev.returncode == 0, ev.stdout + ev.stderr

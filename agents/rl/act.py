@@ -58,7 +58,16 @@ acts in ``Box(-1, 1, (3,))`` (RSW components; 5 with ``s_phase``); the transform
    alone: the E–W job split in the two quantities it controls, where the throttle agents spent 5–11 m/s/yr along
    S against the MPC's 2.0 (docs/rl.md). Checked on the propagator in ``tests/test_rl_ivec.py``.
 
-All six also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
+7. ``w_smooth_days`` τ (default 0: off; else 0.05–10 days, needs ``w_phase``): the arcs fly an exponential average
+   of the network's w, ``w_f ← w_f + g·(w − w_f)`` per step with g = 1 − exp(−Δt/τ) (the first step of an episode
+   takes w), and the network sees w_f (``w_flown_x, w_flown_y`` appended to its input, so the state it acts on is
+   complete). Why: the arc agents' w turns within each day (12–19° rms direction, 20–25 % amplitude, tries 65,
+   69: the network answers the daily swing of its other inputs), so the +W and −W arcs of one day point different
+   ways and the N–S efficiency stays at 0.93 where the arc shape allows 0.95 (k = 8) to 0.97 (k = 16). A daily
+   wobble passes the average attenuated by 1/√(1 + (2πτ/1 day)²): 0.16 for τ = 1 day. The average is state held
+   per env by :meth:`agents.rl.obs.ObsPipeline.to_env` (training and evaluation alike).
+
+All seven also hold in ``pulse`` mode (``|a|`` = on-time fraction of the step at full thrust): the step's mean
 acceleration is ``|a|·F/m``, the quantity scaled.
 """
 from __future__ import annotations
@@ -109,6 +118,7 @@ class ActConfig:
     axis_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)  # R, S, W components times these, each in [0, 1]
     w_phase: float = 0.0         # k > 0: cross-track arcs A·sign(c)|c|^k at the phase the agent picks (0: off)
     s_phase: float = 0.0         # k > 0: two more outputs, along-track arcs that move the e-vector (0: off)
+    w_smooth_days: float = 0.0   # tau > 0: the arcs fly an exponential average of w with this time constant (0: off)
 
     def __post_init__(self):
         d = self.deadzone
@@ -140,6 +150,12 @@ class ActConfig:
         object.__setattr__(self, "w_phase", _number(self.w_phase, lambda k: k == 0.0 or 1.0 <= k <= 20.0, bad_k, bad_k))
         bad_s = f"act s_phase must be 0 (off) or a number in [1, 20], got {self.s_phase!r}"
         object.__setattr__(self, "s_phase", _number(self.s_phase, lambda k: k == 0.0 or 1.0 <= k <= 20.0, bad_s, bad_s))
+        bad_t = f"act w_smooth_days must be 0 (off) or a number of days in [0.05, 10], got {self.w_smooth_days!r}"
+        object.__setattr__(self, "w_smooth_days", _number(
+            self.w_smooth_days, lambda t: t == 0.0 or 0.05 <= t <= 10.0, bad_t, bad_t))
+        if self.w_smooth_days > 0.0 and self.w_phase == 0.0:
+            raise ValueError(f"act w_smooth_days {self.w_smooth_days:g} smooths the w_phase command: set act.w_phase "
+                             "too (or w_smooth_days 0)")
         u = self.accel_unit
         if u is None:
             return
@@ -184,9 +200,13 @@ class ActTransform:
         # w_phase, s_phase: ψ = l − α☉ advances by 2π per solar day; the arc is placed by its value at mid-step
         half_step = np.pi * float(env_config.control_interval_s) / SOLAR_DAY_S
         self._mid_rot = (np.cos(half_step), np.sin(half_step))
+        tau_days = self.config.w_smooth_days
+        # w_smooth_days: the share of the gap to the network's w closed per step, exact for a constant w
+        self.smooth_gain = (1.0 - np.exp(-float(env_config.control_interval_s) / (tau_days * SOLAR_DAY_S))
+                            if tau_days > 0.0 else 1.0)
         self.identity = (self.config.deadzone == 0.0 and self.scale == 1.0 and self.config.power == 1.0
                          and bool(np.all(self.axis_scale == 1.0)) and self.config.w_phase == 0.0
-                         and self.config.s_phase == 0.0)
+                         and self.config.s_phase == 0.0 and self.config.w_smooth_days == 0.0)
 
     @property
     def n_actions(self) -> int:
@@ -198,7 +218,18 @@ class ActTransform:
         """The space the network acts in (the env's is always ``Box(-1, 1, (3,))``)."""
         return spaces.Box(-1.0, 1.0, (self.n_actions,), np.float32)
 
-    def to_env(self, actions: np.ndarray, obs: np.ndarray | None = None) -> np.ndarray:
+    def smooth(self, actions: np.ndarray, held: np.ndarray) -> np.ndarray:
+        """``w_smooth_days``: the new flown command (N, 3) [w_x, w_y, 1] from the network actions (N, n_actions) and
+        the held state (N, 3) [w_x, w_y, started] (a row with started 0, a fresh episode, takes the network's w)."""
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(-1, self.n_actions), -1.0, 1.0)
+        w_net = np.stack([a[:, 2], a[:, 0]], axis=1)
+        held = np.asarray(held, dtype=np.float64).reshape(-1, 3)
+        started = held[:, 2:3] > 0.0
+        w = np.where(started, held[:, :2] + self.smooth_gain * (w_net - held[:, :2]), w_net)
+        return np.concatenate([w, np.ones((len(w), 1))], axis=1)
+
+    def to_env(self, actions: np.ndarray, obs: np.ndarray | None = None,
+               w_flown: np.ndarray | None = None) -> np.ndarray:
         """Network actions (N, :attr:`n_actions`) (clipped to [-1, 1] as SB3 does) → env actions (N, 3), in the
         input's float dtype (float32 from SB3; the identity then passes SB3's actions to the env unchanged, bit for
         bit). ``obs``: the env observations (N, 19) the actions answer, needed with ``w_phase`` and ``s_phase`` (the
@@ -214,6 +245,13 @@ class ActTransform:
             return a.astype(dtype, copy=False)
         a = a.astype(np.float64)
         k, k_s = self.config.w_phase, self.config.s_phase
+        if self.config.w_smooth_days > 0.0:
+            if w_flown is None:
+                raise ValueError("act w_smooth_days needs the smoothed command: fly through ObsPipeline.to_env "
+                                 "(it holds the average per env)")
+            w_flown = np.asarray(w_flown, dtype=np.float64).reshape(-1, 2)
+            if len(w_flown) != len(a):
+                raise ValueError(f"act w_smooth_days: {len(a)} actions but {len(w_flown)} smoothed commands")
         if k > 0.0 or k_s > 0.0:
             name = "w_phase" if k > 0.0 else "s_phase"
             if obs is None:
@@ -228,7 +266,7 @@ class ActTransform:
             cr, sr = self._mid_rot
             cos_psi, sin_psi = sun_r * cr + sun_s * sr, sun_r * sr - sun_s * cr
         if k > 0.0:
-            w_x, w_y = a[:, 2], a[:, 0]
+            w_x, w_y = (a[:, 2], a[:, 0]) if w_flown is None else (w_flown[:, 0], w_flown[:, 1])
             amp = np.minimum(np.hypot(w_x, w_y), 1.0)
             h = sun_h * np.maximum(np.hypot(w_x, w_y), 1e-300)
             c = (w_x * cos_psi + w_y * sin_psi) / h

@@ -71,6 +71,7 @@ BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
 IVEC_NAMES = ("ivec_sun_x", "ivec_sun_y")     # appended with ivec_sun: true
 EVEC_NAMES = ("evec_sun_x", "evec_sun_y")     # appended with evec_sun: true
 DRIFT_NAMES = ("drift",)                      # appended with drift: true
+W_FLOWN_NAMES = ("w_flown_x", "w_flown_y")    # appended with act.w_smooth_days > 0 (the averaged arc command)
 
 
 @dataclass(frozen=True)
@@ -133,7 +134,8 @@ class ObsPipeline:
     def __init__(self, env_config: GeoSKConfig, obs_config: ObsConfig, act_config: ActConfig | None = None):
         self.obs_config = obs_config
         self.act = ActTransform(env_config, act_config)
-        self.names = obs_config.output_names
+        self.smooth = self.act.config.w_smooth_days > 0.0
+        self.names = obs_config.output_names + (W_FLOWN_NAMES if self.smooth else ())
         self.thrust_idx = np.array([i for i, n in enumerate(self.names) if n.startswith(("prev_a_", "bias_"))],
                                    dtype=int)
         if obs_config.filter == "kalman" and env_config.action_frame != "RSW":
@@ -143,7 +145,9 @@ class ObsPipeline:
                              "with action_frame EME2000")
         self.filter = NavFilter(env_config, obs_config) if obs_config.filter == "kalman" else None
         self.mask_idx = np.array([self.names.index(m) for m in obs_config.mask], dtype=int)
-        self.state_dim = NavFilter.STATE_DIM if self.filter is not None else 0
+        self.filter_dim = NavFilter.STATE_DIM if self.filter is not None else 0
+        # act.w_smooth_days: the flown arc command and a started flag ride at the end of the state row
+        self.state_dim = self.filter_dim + (3 if self.smooth else 0)
         self.pos_scale_m = position_scale_m(env_config)
         self.station_radius_m = float(env_config.station_radius_m)
         self.ivec_scale_rad = math.radians(env_config.window.lat_halfwidth_deg)
@@ -170,7 +174,9 @@ class ObsPipeline:
         obs = np.asarray(obs, dtype=float).reshape(-1, OBS_DIM)
         out = obs
         if self.filter is not None:
-            z, state = self.filter.update(obs, state)
+            fd = self.filter_dim
+            z, filter_state = self.filter.update(obs, state[:, :fd])
+            state = np.concatenate([filter_state, state[:, fd:]], axis=1) if self.smooth else filter_state
             out = np.concatenate([obs, z[:, 6:9] / self.filter.accel_unit], axis=1)
             out[:, 0:3] = z[:, 0:3] / self.filter.pos_scale_m
             out[:, 3:6] = z[:, 3:6] / VEL_SCALE_MPS
@@ -187,10 +193,22 @@ class ObsPipeline:
             out = np.concatenate([out, self.evec_sun(rel_m, rel_rot_mps, obs) / self.evec_scale], axis=1)
         if self.obs_config.drift:
             out = np.concatenate([out, self.drift_rate(rel_m, rel_rot_mps)[:, None] / self.drift_scale_rad_s], axis=1)
+        if self.smooth:  # the arc command flown at the last step (0 before the first)
+            out = np.concatenate([out, state[:, self.filter_dim:self.filter_dim + 2]], axis=1)
         out = self.act.obs_to_agent(out, self.thrust_idx)
         out[:, self.mask_idx] = 0.0
         return out.astype(np.float32), state
 
+
+    def to_env(self, actions: np.ndarray, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Network actions → env actions (:meth:`agents.rl.act.ActTransform.to_env`) and the new state: with
+        ``act.w_smooth_days`` the averaged arc command is updated in the state and flown."""
+        if not self.smooth:
+            return self.act.to_env(actions, obs), state
+        fd = self.filter_dim
+        held = self.act.smooth(actions, state[:, fd:fd + 3])
+        state = np.concatenate([state[:, :fd], held], axis=1)
+        return self.act.to_env(actions, obs, w_flown=held[:, :2]), state
 
     def ivec_sun(self, z_w_m: np.ndarray, zdot_w_mps: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """(N, 2) inclination vector i·(cos(Ω − α☉), sin(Ω − α☉)) [rad] from the cross-track position and velocity
@@ -247,7 +265,8 @@ class GeoSKObsVecEnv(VecEnvWrapper):
 
     def step_async(self, actions: np.ndarray) -> None:
         # the network's actions through the run's act transform (dead zone, acceleration unit): the env plays these
-        self.venv.step_async(self.pipeline.act.to_env(actions, self._obs))
+        env_actions, self._state = self.pipeline.to_env(actions, self._obs, self._state)
+        self.venv.step_async(env_actions)
 
     def reset(self) -> np.ndarray:
         if self.reset_seed is not None:

@@ -121,7 +121,8 @@ class RLPolicy(Policy):
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x, state = self.network_input(obs, state)
         actions = self._network_actions(x)
-        actions = self.pipeline.act.to_env(np.asarray(actions, dtype=np.float32), obs)  # the training's act transform
+        # the training's act transform (and, with act.w_smooth_days, its averaged arc command in the state)
+        actions, state = self.pipeline.to_env(np.asarray(actions, dtype=np.float32), obs, state)
         return actions.astype(np.float32, copy=False), state
 
 
