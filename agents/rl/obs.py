@@ -199,7 +199,6 @@ class ObsPipeline:
         out[:, self.mask_idx] = 0.0
         return out.astype(np.float32), state
 
-
     def to_env(self, actions: np.ndarray, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Network actions → env actions (:meth:`agents.rl.act.ActTransform.to_env`) and the new state: with
         ``act.w_smooth_days`` the averaged arc command is updated in the state and flown."""
