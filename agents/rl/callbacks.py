@@ -4,6 +4,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
 
+import numpy as np
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
 from .runs import CHECKPOINT_PREFIX
@@ -73,3 +75,66 @@ class GeoSKEval(EvalCallback):
             self._dv = []
             self.last_dv_mps = self._dv  # filled during the evaluation, before callback_after_eval runs
         return super()._on_step()
+
+
+class ActionSmoothness(BaseCallback):
+    """A temporal-smoothness loss on some components of a PPO actor's mean, after each PPO update.
+
+    CAPS's L_T (Mysore et al., "Regularizing action policies for smooth control with reinforcement learning",
+    ICRA 2021): ``weight · mean ‖μ(s_{t+1}) − μ(s_t)‖²`` over the ``components`` of the mean action μ, on the pairs of
+    consecutive observations of one episode in the last rollout. One pass in minibatches of ``batch_size`` pairs
+    with the policy's own optimizer (so the loss shares the PPO loss's Adam statistics and learning rate, and
+    ``weight`` sets its strength against it), run when the next rollout starts, i.e. after ``PPO.train()`` (run at
+    the rollout's end it would change the policy between the rollout and the PPO ratios taken against it).
+    Why: the arc agents' w command (the R, W outputs under ``act.w_phase``) turns 12–19° rms within each day,
+    answering the daily swing of the other inputs, so the +W and −W arcs of a day point different ways
+    (docs/rl.md tries 66–76); smoothing in the env (``act.w_smooth_days``) hid PPO's exploration from the
+    flown command, while this loss leaves the exploration as it is and shapes only the mean.
+    Logs ``smooth/w_step_rms`` (the rms ‖Δμ‖ per step over the rollout, before the pass).
+    """
+
+    def __init__(self, weight: float, components: tuple[int, ...], batch_size: int):
+        super().__init__()
+        if not weight > 0.0:
+            raise ValueError(f"ActionSmoothness weight must be > 0, got {weight!r}")
+        self.weight = float(weight)
+        self.components = tuple(int(c) for c in components)
+        self.batch_size = int(batch_size)
+        self._pairs: tuple[np.ndarray, np.ndarray] | None = None
+        self.last_rms: float | None = None
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buf = self.model.rollout_buffer
+        # episode_starts[t] = 1: obs[t] opens an episode, so (t-1, t) straddles a reset
+        same = buf.episode_starts[1:] == 0.0
+        self._pairs = (buf.observations[:-1][same].copy(), buf.observations[1:][same].copy())
+
+    def _mean(self, obs: th.Tensor) -> th.Tensor:
+        return self.model.policy.get_distribution(obs).distribution.mean[:, list(self.components)]
+
+    def pair_rms(self) -> float:
+        """rms ‖Δμ‖ over the stored pairs (no gradient)."""
+        a, b = (th.as_tensor(x, device=self.model.device) for x in self._pairs)
+        with th.no_grad():
+            return float(th.sqrt(((self._mean(b) - self._mean(a)) ** 2).sum(1).mean()))
+
+    def _on_rollout_start(self) -> None:
+        if self._pairs is None or len(self._pairs[0]) == 0:
+            return
+        policy = self.model.policy
+        policy.set_training_mode(True)
+        self.last_rms = self.pair_rms()
+        self.logger.record("smooth/w_step_rms", self.last_rms)
+        a_all, b_all = (th.as_tensor(x, device=self.model.device) for x in self._pairs)
+        order = np.random.permutation(len(a_all))  # numpy is seeded by the run's seed
+        for lo in range(0, len(order), self.batch_size):
+            sel = th.as_tensor(order[lo:lo + self.batch_size], device=self.model.device)
+            loss = self.weight * ((self._mean(b_all[sel]) - self._mean(a_all[sel])) ** 2).sum(1).mean()
+            policy.optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
+            policy.optimizer.step()
+        self._pairs = None

@@ -18,7 +18,7 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 from geosk_env.config import GeoSKConfig
 from geosk_env.sb3 import GeoSKSB3VecEnv
 
-from .callbacks import GeoSKEval, GeoSKStats, RunCheckpoint, SaveVecNormalize
+from .callbacks import ActionSmoothness, GeoSKEval, GeoSKStats, RunCheckpoint, SaveVecNormalize
 from .config import RunConfig
 from .mix import MixVecEnv
 from .obs import GeoSKObsVecEnv, ObsPipeline
@@ -218,6 +218,8 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
 
     eval_cb = None
     callbacks: list[BaseCallback] = [GeoSKStats()]
+    if t.smooth_w > 0.0:  # the w command of act.w_phase: the network's R (w_y) and W (w_x) outputs
+        callbacks.append(ActionSmoothness(t.smooth_w, (0, 2), cfg.algo.batch_size))
     if t.eval_freq > 0:
         eval_cb = GeoSKEval(make_eval_env(cfg), n_eval_episodes=t.eval_episodes,
                                eval_freq=max(t.eval_freq // t.num_envs, 1), log_path=str(run.path),

@@ -1,0 +1,148 @@
+"""``train.smooth_w``: the CAPS temporal-smoothness loss on a PPO actor's mean w command (agents/rl/callbacks.py)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import gymnasium as gym
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import Logger
+
+from agents.rl.callbacks import ActionSmoothness
+from agents.rl.config import load_run_config
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("sets, message", [
+    (["act.w_phase=8", "train.smooth_w=-1"], r"train smooth_w must be >= 0.0, got -1"),
+    (["act.w_phase=8", "train.smooth_w=nan"], r"train smooth_w"),
+    (["act.w_phase=8", "train.smooth_w=fast"], r"train smooth_w"),
+    (["act.w_phase=0", "train.smooth_w=10"], r"smooth_w 10 smooths the w_phase command .* act.w_phase > 0 \(got 0\)"),
+])
+def test_bad_smooth_w_names_the_value(sets, message):
+    with pytest.raises(ValueError, match=message):
+        load_run_config(sets=sets)
+
+
+def test_smooth_w_needs_ppo():
+    with pytest.raises(ValueError, match=r"smooth_w 5 .* needs algo.name ppo \(got sac\)"):
+        load_run_config("sac.yaml", sets=["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_w=5"])
+
+
+class _Box3(gym.Env):
+    """4 inputs, 3 actions (as R, S, W): only the spaces matter here."""
+    observation_space = spaces.Box(-10.0, 10.0, (4,), np.float32)
+    action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(4, np.float32), {}
+
+    def step(self, action):
+        return np.zeros(4, np.float32), 0.0, False, False, {}
+
+
+def _model_with_rollout(n_steps: int = 32, n_envs: int = 2) -> PPO:
+    """A small PPO (4 inputs, 3 actions) with a rollout buffer of known observations and resets."""
+    venv = make_vec_env(_Box3, n_envs=n_envs, seed=0)
+    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=16, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [16, 16]})
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    buf = model.rollout_buffer
+    rng = np.random.default_rng(0)
+    buf.observations[:] = rng.normal(size=buf.observations.shape).astype(np.float32)
+    buf.episode_starts[:] = 0.0
+    buf.episode_starts[10, 0] = 1.0   # env 0 resets at step 10: the pair (9, 10) straddles two episodes
+    buf.episode_starts[0, 1] = 1.0    # step 0 has no pair in this rollout anyway
+    return model
+
+
+def test_pairs_stay_within_an_episode():
+    model = _model_with_rollout()
+    cb = ActionSmoothness(1.0, (0,), 16)
+    cb.init_callback(model)
+    cb._on_rollout_end()
+    a, b = cb._pairs
+    assert len(a) == len(b) == 31 * 2 - 1  # 31 consecutive pairs per env, less the one across env 0's reset
+    obs = model.rollout_buffer.observations
+    straddle = np.concatenate([obs[9, 0], obs[10, 0]])
+    assert not any(np.array_equal(np.concatenate([x, y]), straddle) for x, y in zip(a, b))
+    # each kept pair is (obs[t], obs[t + 1]) of one env
+    found = {(i, j) for i in range(a.shape[0]) for j in range(2) if np.array_equal(a[i], obs[5, j])}
+    assert len(found) == 2 and all(np.array_equal(b[i], obs[6, j]) for i, j in found)
+
+
+def test_the_pass_smooths_the_mean_and_leaves_the_critic_alone():
+    """Passes lower rms ‖Δμ‖ over the pairs of the named components (here the only loss), the other component keeps
+    most of its variation, and only the actor moves: the critic has no gradient from the loss."""
+    model = _model_with_rollout()
+    cb = ActionSmoothness(1e3, (0, 2), 16)
+    other = ActionSmoothness(1.0, (1,), 16)
+    other.init_callback(model)
+    cb.init_callback(model)
+    for _ in range(20):  # 20 passes (one per "rollout"), each over the same stored pairs
+        cb._on_rollout_end()
+        if _ == 0:
+            before = cb.pair_rms()
+            other._on_rollout_end()
+            other_before = other.pair_rms()
+            critic = [p.detach().clone() for p in model.policy.value_net.parameters()]
+            critic += [p.detach().clone() for p in model.policy.mlp_extractor.value_net.parameters()]
+            actor = [p.detach().clone() for p in model.policy.action_net.parameters()]
+        cb._on_rollout_start()
+    assert np.isfinite(cb.last_rms)
+    cb._on_rollout_end()
+    after = cb.pair_rms()
+    assert before > 0.0 and after < 0.5 * before, (before, after)
+    assert other.pair_rms() > 0.5 * other_before  # the S component is not the loss's
+    now = list(model.policy.value_net.parameters()) + list(model.policy.mlp_extractor.value_net.parameters())
+    assert all(th.equal(p, q) for p, q in zip(critic, now))
+    assert any(not th.equal(p, q) for p, q in zip(actor, model.policy.action_net.parameters()))
+
+
+def test_only_the_named_components_are_smoothed():
+    """The rms (and so the loss) is over the named components of the mean only: (0,) and (0, 2) as computed by hand
+    from the actor's layers."""
+    model = _model_with_rollout()
+    cb0, cb02 = ActionSmoothness(1.0, (0,), 16), ActionSmoothness(1.0, (0, 2), 16)
+    for cb in (cb0, cb02):
+        cb.init_callback(model)
+        cb._on_rollout_end()
+    a, b = (th.as_tensor(x) for x in cb0._pairs)
+    with th.no_grad():
+        lat = model.policy.mlp_extractor.forward_actor(model.policy.extract_features(a))
+        lat_b = model.policy.mlp_extractor.forward_actor(model.policy.extract_features(b))
+        d = model.policy.action_net(lat_b) - model.policy.action_net(lat)
+    assert cb0.pair_rms() == pytest.approx(float(th.sqrt((d[:, 0] ** 2).mean())), rel=1e-5)
+    assert cb02.pair_rms() == pytest.approx(float(th.sqrt((d[:, [0, 2]] ** 2).sum(1).mean())), rel=1e-5)
+
+
+def test_bad_weight_is_an_error():
+    with pytest.raises(ValueError, match=r"weight must be > 0, got 0"):
+        ActionSmoothness(0, (0,), 16)
+
+
+def test_smoke_train_logs_the_smoothness_and_evaluates(tmp_path):
+    """train.py with train.smooth_w: the loss runs (progress.csv logs smooth/w_step_rms) and the saved agent is a
+    plain PPO that evaluate.py flies."""
+    res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
+                          "sm", "--set", "act.w_phase=8", "--set", "obs.ivec_sun=true", "--set", "train.smooth_w=10",
+                          "--set", "train.total_timesteps=1024"],
+                         cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    import csv
+    rows = list(csv.DictReader((tmp_path / "sm" / "progress.csv").open()))
+    vals = [float(r["smooth/w_step_rms"]) for r in rows if r.get("smooth/w_step_rms")]
+    assert len(vals) >= 2 and all(np.isfinite(vals)) and all(v > 0 for v in vals)
+    ev = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", str(tmp_path / "sm"), "--days", "0.5",
+                         "--seeds", "0", "--no-traces", "--no-report", "--quiet", "--out", str(tmp_path / "ev")],
+                        cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert ev.returncode == 0, ev.stdout + ev.stderr
+    assert (tmp_path / "ev" / "metrics.json").is_file()
