@@ -81,4 +81,4 @@ train:
   keep_replay_buffers: 1
   log_interval: 1
   progress_bar: true
-  smooth_w: 0.0               # lambda > 0: CAPS smoothness loss on the mean w command per step (PPO, act.w_phase; 0: off)
+  smooth_arcs: 0.0            # lambda > 0: CAPS smoothness loss on the mean arc commands per step (PPO, act.w_phase; 0: off)

@@ -71,4 +71,4 @@ train:
   keep_replay_buffers: 1
   log_interval: 1
   progress_bar: true
-  smooth_w: 0.0               # PPO only (the CAPS loss on the w command): 0
+  smooth_arcs: 0.0            # PPO only (the CAPS loss on the arc commands): 0

@@ -1,4 +1,4 @@
-"""``train.smooth_w``: the CAPS temporal-smoothness loss on a PPO actor's mean w command (agents/rl/callbacks.py)."""
+"""``train.smooth_arcs``: the CAPS temporal-smoothness loss on a PPO actor's mean arc commands (agents/rl/callbacks.py)."""
 from __future__ import annotations
 
 import subprocess
@@ -14,6 +14,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import Logger
 
+from agents.rl.act import ActConfig
 from agents.rl.callbacks import ActionSmoothness
 from agents.rl.config import load_run_config
 
@@ -21,19 +22,25 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("sets, message", [
-    (["act.w_phase=8", "train.smooth_w=-1"], r"train smooth_w must be >= 0.0, got -1"),
-    (["act.w_phase=8", "train.smooth_w=nan"], r"train smooth_w"),
-    (["act.w_phase=8", "train.smooth_w=fast"], r"train smooth_w"),
-    (["act.w_phase=0", "train.smooth_w=10"], r"smooth_w 10 smooths the w_phase command .* act.w_phase > 0 \(got 0\)"),
+    (["act.w_phase=8", "train.smooth_arcs=-1"], r"train smooth_arcs must be >= 0.0, got -1"),
+    (["act.w_phase=8", "train.smooth_arcs=nan"], r"train smooth_arcs"),
+    (["act.w_phase=8", "train.smooth_arcs=fast"], r"train smooth_arcs"),
+    (["act.w_phase=0", "train.smooth_arcs=10"], r"smooth_arcs 10 smooths the arc commands .* act.w_phase > 0 \(got 0\)"),
 ])
-def test_bad_smooth_w_names_the_value(sets, message):
+def test_bad_smooth_arcs_names_the_value(sets, message):
     with pytest.raises(ValueError, match=message):
         load_run_config(sets=sets)
 
 
-def test_smooth_w_needs_ppo():
-    with pytest.raises(ValueError, match=r"smooth_w 5 .* needs algo.name ppo \(got sac\)"):
-        load_run_config("sac.yaml", sets=["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_w=5"])
+def test_the_arc_outputs_are_w_and_epsilon():
+    assert ActConfig(w_phase=8).arc_outputs == (0, 2)                   # w = (W, R)
+    assert ActConfig(w_phase=8, s_phase=4).arc_outputs == (0, 2, 3, 4)  # and ε = (e_x, e_y)
+    assert ActConfig().arc_outputs == ()
+
+
+def test_smooth_arcs_needs_ppo():
+    with pytest.raises(ValueError, match=r"smooth_arcs 5 .* needs algo.name ppo \(got sac\)"):
+        load_run_config("sac.yaml", sets=["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_arcs=5"])
 
 
 class _Box3(gym.Env):
@@ -130,16 +137,17 @@ def test_bad_weight_is_an_error():
 
 
 def test_smoke_train_logs_the_smoothness_and_evaluates(tmp_path):
-    """train.py with train.smooth_w: the loss runs (progress.csv logs smooth/w_step_rms) and the saved agent is a
-    plain PPO that evaluate.py flies."""
+    """train.py with train.smooth_arcs on w and ε (s_phase: 5 outputs): the loss runs (progress.csv logs
+    smooth/arc_step_rms) and the saved agent is a plain PPO that evaluate.py flies."""
     res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
-                          "sm", "--set", "act.w_phase=8", "--set", "obs.ivec_sun=true", "--set", "train.smooth_w=10",
+                          "sm", "--set", "act.w_phase=8", "--set", "obs.ivec_sun=true", "--set", "train.smooth_arcs=10",
+                          "--set", "act.s_phase=4", "--set", "obs.evec_sun=true",
                           "--set", "train.total_timesteps=1024"],
                          cwd=REPO, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout + res.stderr
     import csv
     rows = list(csv.DictReader((tmp_path / "sm" / "progress.csv").open()))
-    vals = [float(r["smooth/w_step_rms"]) for r in rows if r.get("smooth/w_step_rms")]
+    vals = [float(r["smooth/arc_step_rms"]) for r in rows if r.get("smooth/arc_step_rms")]
     assert len(vals) >= 2 and all(np.isfinite(vals)) and all(v > 0 for v in vals)
     ev = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", str(tmp_path / "sm"), "--days", "0.5",
                          "--seeds", "0", "--no-traces", "--no-report", "--quiet", "--out", str(tmp_path / "ev")],

@@ -171,6 +171,12 @@ class ActConfig:
         object.__setattr__(self, "accel_unit", float(u))
 
     @property
+    def arc_outputs(self) -> tuple[int, ...]:
+        """The network outputs that are arc commands: w = (W, R) with ``w_phase``, ε = (e_x, e_y) with ``s_phase``
+        (the directions that change at the Sun's rate, which ``train.smooth_arcs`` smooths)."""
+        return (((0, 2) if self.w_phase > 0.0 else ()) + ((3, 4) if self.s_phase > 0.0 else ()))
+
+    @property
     def accel_unit_mps2(self) -> float | None:
         """The acceleration a network action of 1 means [m/s²] (None: the flown spacecraft's F/m₀)."""
         u = self.accel_unit

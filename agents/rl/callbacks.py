@@ -90,7 +90,7 @@ class ActionSmoothness(BaseCallback):
     answering the daily swing of the other inputs, so the +W and −W arcs of a day point different ways
     (docs/rl.md tries 66–76); smoothing in the env (``act.w_smooth_days``) hid PPO's exploration from the
     flown command, while this loss leaves the exploration as it is and shapes only the mean.
-    Logs ``smooth/w_step_rms`` (the rms ‖Δμ‖ per step over the rollout, before the pass).
+    Logs ``smooth/arc_step_rms`` (the rms ‖Δμ‖ per step over the rollout, before the pass).
     """
 
     def __init__(self, weight: float, components: tuple[int, ...], batch_size: int):
@@ -127,7 +127,7 @@ class ActionSmoothness(BaseCallback):
         policy = self.model.policy
         policy.set_training_mode(True)
         self.last_rms = self.pair_rms()
-        self.logger.record("smooth/w_step_rms", self.last_rms)
+        self.logger.record("smooth/arc_step_rms", self.last_rms)
         a_all, b_all = (th.as_tensor(x, device=self.model.device) for x in self._pairs)
         order = np.random.permutation(len(a_all))  # numpy is seeded by the run's seed
         for lo in range(0, len(order), self.batch_size):

@@ -264,8 +264,8 @@ class TrainSettings:
     keep_replay_buffers: int = 1       # replay-buffer checkpoints kept (each is large); older ones are deleted
     log_interval: int = 1              # SB3 log_interval: PPO iterations / SAC episodes between log lines
     progress_bar: bool = True
-    smooth_w: float = 0.0              # λ > 0: a temporal-smoothness loss on the actor's mean w command after each
-    #                                    PPO update (CAPS; agents/rl/callbacks.py ActionSmoothness). PPO, act.w_phase
+    smooth_arcs: float = 0.0           # λ > 0: a temporal-smoothness loss on the actor's mean arc commands (w, and ε
+    #                                    with act.s_phase) after each PPO update (CAPS; callbacks.ActionSmoothness)
 
     def __post_init__(self):
         for k, lo in (("total_timesteps", 1), ("num_envs", 1), ("seed", 0), ("torch_threads", 0), ("eval_freq", 0),
@@ -278,7 +278,7 @@ class TrainSettings:
             check_bool(f"train {k}", getattr(self, k))
         for k in ("clip_obs", "clip_reward"):
             _set(self, k, check_float(f"train {k}", getattr(self, k), 0.0, lo_open=True))
-        _set(self, "smooth_w", check_float("train smooth_w", self.smooth_w, 0.0, 1e6))
+        _set(self, "smooth_arcs", check_float("train smooth_arcs", self.smooth_arcs, 0.0, 1e6))
         if not isinstance(self.eval_env, Mapping):
             raise ValueError(f"train eval_env must be a mapping of GeoSK-v0 overrides, got {self.eval_env!r}")
         _set(self, "eval_env", dict(self.eval_env))
@@ -305,10 +305,10 @@ class RunConfig:
         if not isinstance(self.act, ActConfig):
             raise ValueError(f"RunConfig act must be an ActConfig, got {self.act!r}")
         self.eval_env_config()  # the held-out overrides must be valid GeoSK-v0 keys
-        if self.train.smooth_w > 0.0 and (self.algo.name != "ppo" or self.act.w_phase == 0.0):
-            # the loss smooths the w command (the R, W outputs under w_phase) over a PPO rollout's consecutive steps;
+        if self.train.smooth_arcs > 0.0 and (self.algo.name != "ppo" or self.act.w_phase == 0.0):
+            # the loss smooths the arc commands (w: the R, W outputs under w_phase; ε under s_phase) over a PPO rollout's consecutive steps;
             # on plain throttles it would flatten the once-per-orbit modulation the N-S job needs
-            raise ValueError(f"train smooth_w {self.train.smooth_w:g} smooths the w_phase command of a PPO actor: it "
+            raise ValueError(f"train smooth_arcs {self.train.smooth_arcs:g} smooths the arc commands of a PPO actor: it "
                              f"needs algo.name ppo (got {self.algo.name}) and act.w_phase > 0 (got {self.act.w_phase:g})")
         ObsPipeline(self.env, self.obs, self.act)  # the filter must suit the env (e.g. its action frame)
         for g, env in enumerate(self.mix_env_configs() or ()):

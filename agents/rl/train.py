@@ -218,8 +218,8 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
 
     eval_cb = None
     callbacks: list[BaseCallback] = [GeoSKStats()]
-    if t.smooth_w > 0.0:  # the w command of act.w_phase: the network's R (w_y) and W (w_x) outputs
-        callbacks.append(ActionSmoothness(t.smooth_w, (0, 2), cfg.algo.batch_size))
+    if t.smooth_arcs > 0.0:  # the arc commands: w of act.w_phase (R = w_y, W = w_x) and ε of act.s_phase (e_x, e_y)
+        callbacks.append(ActionSmoothness(t.smooth_arcs, cfg.act.arc_outputs, cfg.algo.batch_size))
     if t.eval_freq > 0:
         eval_cb = GeoSKEval(make_eval_env(cfg), n_eval_episodes=t.eval_episodes,
                                eval_freq=max(t.eval_freq // t.num_envs, 1), log_path=str(run.path),
