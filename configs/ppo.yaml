@@ -82,3 +82,4 @@ train:
   log_interval: 1
   progress_bar: true
   smooth_arcs: 0.0            # lambda > 0: CAPS smoothness loss on the mean arc commands per step (PPO, act.w_phase; 0: off)
+  smooth_s: 0.0               # lambda_S > 0: the same loss on the S throttle output (PPO, act.w_phase; 0: off)

@@ -72,3 +72,4 @@ train:
   log_interval: 1
   progress_bar: true
   smooth_arcs: 0.0            # PPO only (the CAPS loss on the arc commands): 0
+  smooth_s: 0.0               # PPO only: 0

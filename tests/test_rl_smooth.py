@@ -26,6 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
     (["act.w_phase=8", "train.smooth_arcs=nan"], r"train smooth_arcs"),
     (["act.w_phase=8", "train.smooth_arcs=fast"], r"train smooth_arcs"),
     (["act.w_phase=0", "train.smooth_arcs=10"], r"smooth_arcs 10 smooths the arc commands .* act.w_phase > 0 \(got 0\)"),
+    (["act.w_phase=8", "train.smooth_s=-2"], r"train smooth_s must be >= 0.0, got -2"),
+    (["act.w_phase=0", "train.smooth_s=1"], r"smooth_s 1 smooths .* act.w_phase > 0 \(got 0\)"),
 ])
 def test_bad_smooth_arcs_names_the_value(sets, message):
     with pytest.raises(ValueError, match=message):
@@ -73,7 +75,7 @@ def _model_with_rollout(n_steps: int = 32, n_envs: int = 2) -> PPO:
 
 def test_pairs_stay_within_an_episode():
     model = _model_with_rollout()
-    cb = ActionSmoothness(1.0, (0,), 16)
+    cb = ActionSmoothness({0: 1.0}, 16)
     cb.init_callback(model)
     cb._on_rollout_end()
     a, b = cb._pairs
@@ -90,50 +92,63 @@ def test_the_pass_smooths_the_mean_and_leaves_the_critic_alone():
     """Passes lower rms ‖Δμ‖ over the pairs of the named components (here the only loss), the other component keeps
     most of its variation, and only the actor moves: the critic has no gradient from the loss."""
     model = _model_with_rollout()
-    cb = ActionSmoothness(1e3, (0, 2), 16)
-    other = ActionSmoothness(1.0, (1,), 16)
-    other.init_callback(model)
+    cb = ActionSmoothness({0: 1e3, 2: 1e3}, 16, {"arc": (0, 2)})
     cb.init_callback(model)
     for _ in range(20):  # 20 passes (one per "rollout"), each over the same stored pairs
         cb._on_rollout_end()
         if _ == 0:
-            before = cb.pair_rms()
-            other._on_rollout_end()
-            other_before = other.pair_rms()
+            before, other_before = cb.pair_rms((0, 2)), cb.pair_rms((1,))
             critic = [p.detach().clone() for p in model.policy.value_net.parameters()]
             critic += [p.detach().clone() for p in model.policy.mlp_extractor.value_net.parameters()]
             actor = [p.detach().clone() for p in model.policy.action_net.parameters()]
         cb._on_rollout_start()
-    assert np.isfinite(cb.last_rms)
+    assert set(cb.last_rms) == {"arc"} and np.isfinite(cb.last_rms["arc"])
     cb._on_rollout_end()
-    after = cb.pair_rms()
+    after = cb.pair_rms((0, 2))
     assert before > 0.0 and after < 0.5 * before, (before, after)
-    assert other.pair_rms() > 0.5 * other_before  # the S component is not the loss's
+    assert cb.pair_rms((1,)) > 0.5 * other_before  # the S component is not the loss's
     now = list(model.policy.value_net.parameters()) + list(model.policy.mlp_extractor.value_net.parameters())
     assert all(th.equal(p, q) for p, q in zip(critic, now))
     assert any(not th.equal(p, q) for p, q in zip(actor, model.policy.action_net.parameters()))
 
 
-def test_only_the_named_components_are_smoothed():
-    """The rms (and so the loss) is over the named components of the mean only: (0,) and (0, 2) as computed by hand
-    from the actor's layers."""
+def test_rms_is_over_the_named_components_and_each_weight_counts():
+    """pair_rms over (0,) and (0, 2) as computed by hand from the actor's layers; then the weights decide which
+    component the passes steady most: {0: 1e3, 2: 1e-3} takes component 0's step-to-step change down by more than
+    component 2's, and the swapped weights the other way round. (Both fall: the actor's hidden layers are shared.)"""
     model = _model_with_rollout()
-    cb0, cb02 = ActionSmoothness(1.0, (0,), 16), ActionSmoothness(1.0, (0, 2), 16)
-    for cb in (cb0, cb02):
-        cb.init_callback(model)
-        cb._on_rollout_end()
-    a, b = (th.as_tensor(x) for x in cb0._pairs)
+    cb = ActionSmoothness({0: 1e3, 2: 1e-3}, 16, {"r": (0,), "w": (2,)})
+    cb.init_callback(model)
+    cb._on_rollout_end()
+    a, b = (th.as_tensor(x) for x in cb._pairs)
     with th.no_grad():
         lat = model.policy.mlp_extractor.forward_actor(model.policy.extract_features(a))
         lat_b = model.policy.mlp_extractor.forward_actor(model.policy.extract_features(b))
         d = model.policy.action_net(lat_b) - model.policy.action_net(lat)
-    assert cb0.pair_rms() == pytest.approx(float(th.sqrt((d[:, 0] ** 2).mean())), rel=1e-5)
-    assert cb02.pair_rms() == pytest.approx(float(th.sqrt((d[:, [0, 2]] ** 2).sum(1).mean())), rel=1e-5)
+    assert cb.pair_rms((0,)) == pytest.approx(float(th.sqrt((d[:, 0] ** 2).mean())), rel=1e-5)
+    assert cb.pair_rms((0, 2)) == pytest.approx(float(th.sqrt((d[:, [0, 2]] ** 2).sum(1).mean())), rel=1e-5)
+
+    def falls(weights):
+        m = _model_with_rollout()
+        c = ActionSmoothness(weights, 16, {"r": (0,), "w": (2,)})
+        c.init_callback(m)
+        c._on_rollout_end()
+        r0, w0 = c.pair_rms((0,)), c.pair_rms((2,))
+        for _ in range(5):
+            c._on_rollout_start()
+            c._on_rollout_end()
+        assert set(c.last_rms) == {"r", "w"}
+        return c.pair_rms((0,)) / r0, c.pair_rms((2,)) / w0
+
+    r_a, w_a = falls({0: 1e3, 2: 1e-3})
+    r_b, w_b = falls({0: 1e-3, 2: 1e3})
+    assert r_a < w_a and w_b < r_b, (r_a, w_a, r_b, w_b)
 
 
-def test_bad_weight_is_an_error():
-    with pytest.raises(ValueError, match=r"weight must be > 0, got 0"):
-        ActionSmoothness(0, (0,), 16)
+@pytest.mark.parametrize("weights", [{}, {0: 0.0}, {0: 1.0, 2: -1.0}])
+def test_bad_weight_is_an_error(weights):
+    with pytest.raises(ValueError, match=r"weights must be a non-empty \{component: weight > 0\}, got"):
+        ActionSmoothness(weights, 16)
 
 
 def test_smoke_train_logs_the_smoothness_and_evaluates(tmp_path):
@@ -141,14 +156,15 @@ def test_smoke_train_logs_the_smoothness_and_evaluates(tmp_path):
     smooth/arc_step_rms) and the saved agent is a plain PPO that evaluate.py flies."""
     res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
                           "sm", "--set", "act.w_phase=8", "--set", "obs.ivec_sun=true", "--set", "train.smooth_arcs=10",
-                          "--set", "act.s_phase=4", "--set", "obs.evec_sun=true",
+                          "--set", "act.s_phase=4", "--set", "obs.evec_sun=true", "--set", "train.smooth_s=3",
                           "--set", "train.total_timesteps=1024"],
                          cwd=REPO, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout + res.stderr
     import csv
     rows = list(csv.DictReader((tmp_path / "sm" / "progress.csv").open()))
-    vals = [float(r["smooth/arc_step_rms"]) for r in rows if r.get("smooth/arc_step_rms")]
-    assert len(vals) >= 2 and all(np.isfinite(vals)) and all(v > 0 for v in vals)
+    for key in ("smooth/arc_step_rms", "smooth/s_step_rms"):
+        vals = [float(r[key]) for r in rows if r.get(key)]
+        assert len(vals) >= 2 and all(np.isfinite(vals)) and all(v > 0 for v in vals), key
     ev = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--policy", str(tmp_path / "sm"), "--days", "0.5",
                          "--seeds", "0", "--no-traces", "--no-report", "--quiet", "--out", str(tmp_path / "ev")],
                         cwd=REPO, capture_output=True, text=True, timeout=240)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
 import torch as th
@@ -81,27 +81,31 @@ class ActionSmoothness(BaseCallback):
     """A temporal-smoothness loss on some components of a PPO actor's mean, after each PPO update.
 
     CAPS's L_T (Mysore et al., "Regularizing action policies for smooth control with reinforcement learning",
-    ICRA 2021): ``weight · mean ‖μ(s_{t+1}) − μ(s_t)‖²`` over the ``components`` of the mean action μ, on the pairs of
-    consecutive observations of one episode in the last rollout. One pass in minibatches of ``batch_size`` pairs
-    with the policy's own optimizer (so the loss shares the PPO loss's Adam statistics and learning rate, and
-    ``weight`` sets its strength against it), run when the next rollout starts, i.e. after ``PPO.train()`` (run at
-    the rollout's end it would change the policy between the rollout and the PPO ratios taken against it).
+    ICRA 2021): ``mean Σ_c λ_c·(μ_c(s_{t+1}) − μ_c(s_t))²`` over the components c of the mean action μ named in
+    ``weights`` ({c: λ_c}), on the pairs of consecutive observations of one episode in the last rollout. One pass in
+    minibatches of ``batch_size`` pairs with the policy's own optimizer (so the loss shares the PPO loss's Adam
+    statistics and learning rate, and λ sets its strength against it), run when the next rollout starts, i.e.
+    after ``PPO.train()`` (run at the rollout's end it would change the policy between the rollout and the PPO
+    ratios taken against it).
     Why: the arc agents' w command (the R, W outputs under ``act.w_phase``) turns 12–19° rms within each day,
     answering the daily swing of the other inputs, so the +W and −W arcs of a day point different ways
     (docs/rl.md tries 66–76); smoothing in the env (``act.w_smooth_days``) hid PPO's exploration from the
     flown command, while this loss leaves the exploration as it is and shapes only the mean.
-    Logs ``smooth/arc_step_rms`` (the rms ‖Δμ‖ per step over the rollout, before the pass).
+    Logs ``smooth/<name>_step_rms`` for each ``log_groups`` entry {name: components}: the rms ‖Δμ‖ per step over
+    those components in the rollout, before the pass.
     """
 
-    def __init__(self, weight: float, components: tuple[int, ...], batch_size: int):
+    def __init__(self, weights: Mapping[int, float], batch_size: int,
+                 log_groups: Mapping[str, tuple[int, ...]] | None = None):
         super().__init__()
-        if not weight > 0.0:
-            raise ValueError(f"ActionSmoothness weight must be > 0, got {weight!r}")
-        self.weight = float(weight)
-        self.components = tuple(int(c) for c in components)
+        if not weights or any(not w > 0.0 for w in weights.values()):
+            raise ValueError(f"ActionSmoothness weights must be a non-empty {{component: weight > 0}}, got {weights!r}")
+        self.components = tuple(int(c) for c in weights)
+        self.weights = th.as_tensor([float(weights[c]) for c in weights], dtype=th.float32)
         self.batch_size = int(batch_size)
+        self.log_groups = dict(log_groups or {})
         self._pairs: tuple[np.ndarray, np.ndarray] | None = None
-        self.last_rms: float | None = None
+        self.last_rms: dict[str, float] = {}
 
     def _on_step(self) -> bool:
         return True
@@ -113,26 +117,30 @@ class ActionSmoothness(BaseCallback):
         self._pairs = (buf.observations[:-1][same].copy(), buf.observations[1:][same].copy())
 
     def _mean(self, obs: th.Tensor) -> th.Tensor:
-        return self.model.policy.get_distribution(obs).distribution.mean[:, list(self.components)]
+        return self.model.policy.get_distribution(obs).distribution.mean
 
-    def pair_rms(self) -> float:
-        """rms ‖Δμ‖ over the stored pairs (no gradient)."""
+    def pair_rms(self, components: tuple[int, ...]) -> float:
+        """rms ‖Δμ‖ over ``components`` of the stored pairs (no gradient)."""
         a, b = (th.as_tensor(x, device=self.model.device) for x in self._pairs)
         with th.no_grad():
-            return float(th.sqrt(((self._mean(b) - self._mean(a)) ** 2).sum(1).mean()))
+            d = (self._mean(b) - self._mean(a))[:, list(components)]
+            return float(th.sqrt((d ** 2).sum(1).mean()))
 
     def _on_rollout_start(self) -> None:
         if self._pairs is None or len(self._pairs[0]) == 0:
             return
         policy = self.model.policy
         policy.set_training_mode(True)
-        self.last_rms = self.pair_rms()
-        self.logger.record("smooth/arc_step_rms", self.last_rms)
+        for name, comps in self.log_groups.items():
+            self.last_rms[name] = self.pair_rms(comps)
+            self.logger.record(f"smooth/{name}_step_rms", self.last_rms[name])
         a_all, b_all = (th.as_tensor(x, device=self.model.device) for x in self._pairs)
+        lam = self.weights.to(self.model.device)
         order = np.random.permutation(len(a_all))  # numpy is seeded by the run's seed
         for lo in range(0, len(order), self.batch_size):
             sel = th.as_tensor(order[lo:lo + self.batch_size], device=self.model.device)
-            loss = self.weight * ((self._mean(b_all[sel]) - self._mean(a_all[sel])) ** 2).sum(1).mean()
+            d = (self._mean(b_all[sel]) - self._mean(a_all[sel]))[:, list(self.components)]
+            loss = (lam * d ** 2).sum(1).mean()
             policy.optimizer.zero_grad()
             loss.backward()
             th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)

@@ -266,6 +266,7 @@ class TrainSettings:
     progress_bar: bool = True
     smooth_arcs: float = 0.0           # λ > 0: a temporal-smoothness loss on the actor's mean arc commands (w, and ε
     #                                    with act.s_phase) after each PPO update (CAPS; callbacks.ActionSmoothness)
+    smooth_s: float = 0.0              # λ_S > 0: the same loss on the S (along-track throttle) output (PPO, w_phase)
 
     def __post_init__(self):
         for k, lo in (("total_timesteps", 1), ("num_envs", 1), ("seed", 0), ("torch_threads", 0), ("eval_freq", 0),
@@ -278,7 +279,8 @@ class TrainSettings:
             check_bool(f"train {k}", getattr(self, k))
         for k in ("clip_obs", "clip_reward"):
             _set(self, k, check_float(f"train {k}", getattr(self, k), 0.0, lo_open=True))
-        _set(self, "smooth_arcs", check_float("train smooth_arcs", self.smooth_arcs, 0.0, 1e6))
+        for k in ("smooth_arcs", "smooth_s"):
+            _set(self, k, check_float(f"train {k}", getattr(self, k), 0.0, 1e6))
         if not isinstance(self.eval_env, Mapping):
             raise ValueError(f"train eval_env must be a mapping of GeoSK-v0 overrides, got {self.eval_env!r}")
         _set(self, "eval_env", dict(self.eval_env))
@@ -305,11 +307,14 @@ class RunConfig:
         if not isinstance(self.act, ActConfig):
             raise ValueError(f"RunConfig act must be an ActConfig, got {self.act!r}")
         self.eval_env_config()  # the held-out overrides must be valid GeoSK-v0 keys
-        if self.train.smooth_arcs > 0.0 and (self.algo.name != "ppo" or self.act.w_phase == 0.0):
-            # the loss smooths the arc commands (w: the R, W outputs under w_phase; ε under s_phase) over a PPO rollout's consecutive steps;
-            # on plain throttles it would flatten the once-per-orbit modulation the N-S job needs
-            raise ValueError(f"train smooth_arcs {self.train.smooth_arcs:g} smooths the arc commands of a PPO actor: it "
-                             f"needs algo.name ppo (got {self.algo.name}) and act.w_phase > 0 (got {self.act.w_phase:g})")
+        for k in ("smooth_arcs", "smooth_s"):
+            lam = getattr(self.train, k)
+            if lam > 0.0 and (self.algo.name != "ppo" or self.act.w_phase == 0.0):
+                # the loss smooths the arc commands (w: the R, W outputs under w_phase; ε under s_phase) and the S
+                # throttle over a PPO rollout's consecutive steps; on plain throttles it would flatten the
+                # once-per-orbit modulation the N-S job needs
+                raise ValueError(f"train {k} {lam:g} smooths the arc commands of a PPO actor: it needs algo.name ppo "
+                                 f"(got {self.algo.name}) and act.w_phase > 0 (got {self.act.w_phase:g})")
         ObsPipeline(self.env, self.obs, self.act)  # the filter must suit the env (e.g. its action frame)
         for g, env in enumerate(self.mix_env_configs() or ()):
             try:

@@ -218,8 +218,12 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
 
     eval_cb = None
     callbacks: list[BaseCallback] = [GeoSKStats()]
-    if t.smooth_arcs > 0.0:  # the arc commands: w of act.w_phase (R = w_y, W = w_x) and ε of act.s_phase (e_x, e_y)
-        callbacks.append(ActionSmoothness(t.smooth_arcs, cfg.act.arc_outputs, cfg.algo.batch_size))
+    if t.smooth_arcs > 0.0 or t.smooth_s > 0.0:
+        # the arc commands (w of act.w_phase: R = w_y, W = w_x; ε of act.s_phase: e_x, e_y) and the S throttle
+        arcs = cfg.act.arc_outputs if t.smooth_arcs > 0.0 else ()
+        weights = {c: t.smooth_arcs for c in arcs} | ({1: t.smooth_s} if t.smooth_s > 0.0 else {})
+        groups = ({"arc": arcs} if arcs else {}) | ({"s": (1,)} if t.smooth_s > 0.0 else {})
+        callbacks.append(ActionSmoothness(weights, cfg.algo.batch_size, groups))
     if t.eval_freq > 0:
         eval_cb = GeoSKEval(make_eval_env(cfg), n_eval_episodes=t.eval_episodes,
                                eval_freq=max(t.eval_freq // t.num_envs, 1), log_path=str(run.path),
