@@ -83,3 +83,4 @@ train:
   progress_bar: true
   smooth_arcs: 0.0            # lambda > 0: CAPS smoothness loss on the mean arc commands per step (PPO, act.w_phase; 0: off)
   smooth_s: 0.0               # lambda_S > 0: the same loss on the S throttle output (PPO, act.w_phase; 0: off)
+  smooth_after_days: 0.0      # the smoothness loss leaves out the first days of each episode (0: none)

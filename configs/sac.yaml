@@ -73,3 +73,4 @@ train:
   progress_bar: true
   smooth_arcs: 0.0            # PPO only (the CAPS loss on the arc commands): 0
   smooth_s: 0.0               # PPO only: 0
+  smooth_after_days: 0.0      # PPO only: 0

@@ -27,6 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
     (["act.w_phase=8", "train.smooth_arcs=fast"], r"train smooth_arcs"),
     (["act.w_phase=0", "train.smooth_arcs=10"], r"smooth_arcs 10 smooths the arc commands .* act.w_phase > 0 \(got 0\)"),
     (["act.w_phase=8", "train.smooth_s=-2"], r"train smooth_s must be >= 0.0, got -2"),
+    (["act.w_phase=8", "train.smooth_after_days=-1"], r"train smooth_after_days must be >= 0.0, got -1"),
     (["act.w_phase=0", "train.smooth_s=1"], r"smooth_s 1 smooths .* act.w_phase > 0 \(got 0\)"),
 ])
 def test_bad_smooth_arcs_names_the_value(sets, message):
@@ -86,6 +87,21 @@ def test_pairs_stay_within_an_episode():
     # each kept pair is (obs[t], obs[t + 1]) of one env
     found = {(i, j) for i in range(a.shape[0]) for j in range(2) if np.array_equal(a[i], obs[5, j])}
     assert len(found) == 2 and all(np.array_equal(b[i], obs[6, j]) for i, j in found)
+
+
+def test_skip_steps_leaves_out_each_episode_start_and_carries_the_age():
+    """skip_steps 5: pairs whose first observation is < 5 steps into its episode are left out; the age carries
+    over to the next rollout (env 0's first steps are then 22+ steps old, env 1 restarts at step 0)."""
+    model = _model_with_rollout()
+    cb = ActionSmoothness({0: 1.0}, 16, skip_steps=5)
+    cb.init_callback(model)
+    cb._on_rollout_end()
+    # env 0: 31 pairs less t = 0-4 (young), t = 9 (across the reset), t = 10-14 (young again); env 1: less t = 0-4
+    assert len(cb._pairs[0]) == (31 - 5 - 1 - 5) + (31 - 5)
+    cb._on_rollout_end()  # the same buffer as the next rollout: env 0's t = 0-4 are now old
+    assert len(cb._pairs[0]) == (31 - 1 - 5) + (31 - 5)
+    with pytest.raises(ValueError, match=r"skip_steps must be an integer >= 0, got -1"):
+        ActionSmoothness({0: 1.0}, 16, skip_steps=-1)
 
 
 def test_the_pass_smooths_the_mean_and_leaves_the_critic_alone():
@@ -157,6 +173,7 @@ def test_smoke_train_logs_the_smoothness_and_evaluates(tmp_path):
     res = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
                           "sm", "--set", "act.w_phase=8", "--set", "obs.ivec_sun=true", "--set", "train.smooth_arcs=10",
                           "--set", "act.s_phase=4", "--set", "obs.evec_sun=true", "--set", "train.smooth_s=3",
+                          "--set", "train.smooth_after_days=0.25",
                           "--set", "train.total_timesteps=1024"],
                          cwd=REPO, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stdout + res.stderr

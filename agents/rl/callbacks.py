@@ -91,15 +91,22 @@ class ActionSmoothness(BaseCallback):
     answering the daily swing of the other inputs, so the +W and −W arcs of a day point different ways
     (docs/rl.md tries 66–76); smoothing in the env (``act.w_smooth_days``) hid PPO's exploration from the
     flown command, while this loss leaves the exploration as it is and shapes only the mean.
+    ``skip_steps``: pairs whose first observation is fewer than this many steps into its episode are left out, so
+    that the start of an episode (a drift to stop within hours) keeps a quick response. The age of each observation
+    is counted from the rollout's ``episode_starts``, carried from one rollout to the next.
     Logs ``smooth/<name>_step_rms`` for each ``log_groups`` entry {name: components}: the rms ‖Δμ‖ per step over
     those components in the rollout, before the pass.
     """
 
     def __init__(self, weights: Mapping[int, float], batch_size: int,
-                 log_groups: Mapping[str, tuple[int, ...]] | None = None):
+                 log_groups: Mapping[str, tuple[int, ...]] | None = None, skip_steps: int = 0):
         super().__init__()
         if not weights or any(not w > 0.0 for w in weights.values()):
             raise ValueError(f"ActionSmoothness weights must be a non-empty {{component: weight > 0}}, got {weights!r}")
+        if isinstance(skip_steps, bool) or not isinstance(skip_steps, (int, np.integer)) or skip_steps < 0:
+            raise ValueError(f"ActionSmoothness skip_steps must be an integer >= 0, got {skip_steps!r}")
+        self.skip_steps = int(skip_steps)
+        self._age_carry: np.ndarray | None = None  # per env: the age of the next rollout's first observation
         self.components = tuple(int(c) for c in weights)
         self.weights = th.as_tensor([float(weights[c]) for c in weights], dtype=th.float32)
         self.batch_size = int(batch_size)
@@ -112,9 +119,17 @@ class ActionSmoothness(BaseCallback):
 
     def _on_rollout_end(self) -> None:
         buf = self.model.rollout_buffer
-        # episode_starts[t] = 1: obs[t] opens an episode, so (t-1, t) straddles a reset
-        same = buf.episode_starts[1:] == 0.0
-        self._pairs = (buf.observations[:-1][same].copy(), buf.observations[1:][same].copy())
+        starts = buf.episode_starts > 0.0  # (n_steps, n_envs); starts[t]: obs[t] opens an episode
+        age = np.zeros(starts.shape, dtype=np.int64)
+        carry = self._age_carry if self._age_carry is not None else np.zeros(starts.shape[1], dtype=np.int64)
+        for t in range(len(starts)):
+            carry = np.where(starts[t], 0, carry)
+            age[t] = carry
+            carry = carry + 1
+        self._age_carry = carry
+        # (t, t + 1) straddles a reset if obs[t + 1] opens an episode
+        keep = ~starts[1:] & (age[:-1] >= self.skip_steps)
+        self._pairs = (buf.observations[:-1][keep].copy(), buf.observations[1:][keep].copy())
 
     def _mean(self, obs: th.Tensor) -> th.Tensor:
         return self.model.policy.get_distribution(obs).distribution.mean

@@ -267,6 +267,7 @@ class TrainSettings:
     smooth_arcs: float = 0.0           # λ > 0: a temporal-smoothness loss on the actor's mean arc commands (w, and ε
     #                                    with act.s_phase) after each PPO update (CAPS; callbacks.ActionSmoothness)
     smooth_s: float = 0.0              # λ_S > 0: the same loss on the S (along-track throttle) output (PPO, w_phase)
+    smooth_after_days: float = 0.0     # the smoothness loss leaves out each episode's first days (its start transient)
 
     def __post_init__(self):
         for k, lo in (("total_timesteps", 1), ("num_envs", 1), ("seed", 0), ("torch_threads", 0), ("eval_freq", 0),
@@ -281,6 +282,7 @@ class TrainSettings:
             _set(self, k, check_float(f"train {k}", getattr(self, k), 0.0, lo_open=True))
         for k in ("smooth_arcs", "smooth_s"):
             _set(self, k, check_float(f"train {k}", getattr(self, k), 0.0, 1e6))
+        _set(self, "smooth_after_days", check_float("train smooth_after_days", self.smooth_after_days, 0.0, 1e4))
         if not isinstance(self.eval_env, Mapping):
             raise ValueError(f"train eval_env must be a mapping of GeoSK-v0 overrides, got {self.eval_env!r}")
         _set(self, "eval_env", dict(self.eval_env))

@@ -223,7 +223,8 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
         arcs = cfg.act.arc_outputs if t.smooth_arcs > 0.0 else ()
         weights = {c: t.smooth_arcs for c in arcs} | ({1: t.smooth_s} if t.smooth_s > 0.0 else {})
         groups = ({"arc": arcs} if arcs else {}) | ({"s": (1,)} if t.smooth_s > 0.0 else {})
-        callbacks.append(ActionSmoothness(weights, cfg.algo.batch_size, groups))
+        skip = int(round(t.smooth_after_days * 86400.0 / cfg.env.control_interval_s))
+        callbacks.append(ActionSmoothness(weights, cfg.algo.batch_size, groups, skip_steps=skip))
     if t.eval_freq > 0:
         eval_cb = GeoSKEval(make_eval_env(cfg), n_eval_episodes=t.eval_episodes,
                                eval_freq=max(t.eval_freq // t.num_envs, 1), log_path=str(run.path),
