@@ -119,6 +119,10 @@ def test_the_pass_smooths_the_mean_and_leaves_the_critic_alone():
             actor = [p.detach().clone() for p in model.policy.action_net.parameters()]
         cb._on_rollout_start()
     assert set(cb.last_rms) == {"arc"} and np.isfinite(cb.last_rms["arc"])
+    model.policy.set_training_mode(False)
+    cb._on_rollout_end()
+    cb._on_rollout_start()
+    assert not model.policy.training  # the rollout that follows runs in the mode collect_rollouts set
     cb._on_rollout_end()
     after = cb.pair_rms((0, 2))
     assert before > 0.0 and after < 0.5 * before, (before, after)

@@ -145,6 +145,7 @@ class ActionSmoothness(BaseCallback):
         if self._pairs is None or len(self._pairs[0]) == 0:
             return
         policy = self.model.policy
+        was_training = policy.training  # collect_rollouts has just put the policy in eval mode: put it back after
         policy.set_training_mode(True)
         for name, comps in self.log_groups.items():
             self.last_rms[name] = self.pair_rms(comps)
@@ -160,4 +161,5 @@ class ActionSmoothness(BaseCallback):
             loss.backward()
             th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
             policy.optimizer.step()
+        policy.set_training_mode(was_training)
         self._pairs = None
