@@ -24,6 +24,7 @@ obs:                          # what the network sees; the same pipeline runs at
   evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries; did not help, tries 48, 50)
   drift: true                 # append the mean longitude drift rate (1 entry): every episode starts drifting
                               # 0.054 deg/day (scripts/start_drift.py); without it the first day reached 0.06-0.09 deg
+  age_days: 0.0               # c > 0: append min(time since the episode start, c)/c (1 entry; 0: off)
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.0               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)

@@ -21,6 +21,7 @@ obs:                          # what the network sees; the same pipeline runs at
   ivec_sun: false             # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
   evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries)
   drift: false                # append the mean longitude drift rate (1 entry; the released PPO's input)
+  age_days: 0.0               # c > 0: append the episode age, capped at c days (0: off)
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.1               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)

@@ -43,7 +43,13 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    episode starts at the station point at rest in ITRF, 1.06 km above the synchronous orbit, i.e. drifting west at
    0.054°/day (``scripts/start_drift.py``); in the filtered x and ẏ alone that is a 1-km offset the network has to
    tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md, tries 58–65).
-5. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
+5. episode age (``age_days`` c > 0, default 0: off): ``episode_age`` appended (after ``drift``) = min(t, c)/c, t
+   the time since the episode's first observation (a step count held in the pipeline's state). Unlike
+   ``time_frac`` it means the same in a 6-day training episode and in a year of evaluation (1 from day c on). Why:
+   each episode starts drifting 0.054°/day, which needs a quick along-track response in the first hours, while
+   the smoothness losses (``train.smooth_s``, ``train.smooth_after_days``) want a steady S output after it; with
+   the age the network can tell the two apart (docs/rl.md tries 82–85).
+6. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.
 """
@@ -71,6 +77,7 @@ BIAS_NAMES = ("bias_R", "bias_S", "bias_W")  # appended by the kalman filter
 IVEC_NAMES = ("ivec_sun_x", "ivec_sun_y")     # appended with ivec_sun: true
 EVEC_NAMES = ("evec_sun_x", "evec_sun_y")     # appended with evec_sun: true
 DRIFT_NAMES = ("drift",)                      # appended with drift: true
+AGE_NAMES = ("episode_age",)                  # appended with age_days > 0
 W_FLOWN_NAMES = ("w_flown_x", "w_flown_y")    # appended with act.w_smooth_days > 0 (the averaged arc command)
 
 
@@ -87,8 +94,10 @@ class ObsConfig:
     ivec_sun: bool = False                          # append the inclination vector in the Sun frame (2 entries)
     evec_sun: bool = False                          # append the eccentricity vector in the Sun frame (2 entries)
     drift: bool = False                             # append the mean longitude drift rate (1 entry)
+    age_days: float = 0.0                           # c > 0: append min(time since the episode's start, c)/c (0: off)
 
     def __post_init__(self):
+        object.__setattr__(self, "age_days", check_number("obs age_days", self.age_days, nonnegative=True))
         for name in ("ivec_sun", "evec_sun", "drift"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"obs {name} must be true or false, got {getattr(self, name)!r}")
@@ -111,7 +120,8 @@ class ObsConfig:
     def output_names(self) -> tuple[str, ...]:
         """Names of the network input entries, in order."""
         return (OBS_NAMES + (BIAS_NAMES if self.filter == "kalman" else ()) + (IVEC_NAMES if self.ivec_sun else ())
-                + (EVEC_NAMES if self.evec_sun else ()) + (DRIFT_NAMES if self.drift else ()))
+                + (EVEC_NAMES if self.evec_sun else ()) + (DRIFT_NAMES if self.drift else ())
+                + (AGE_NAMES if self.age_days > 0.0 else ()))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "ObsConfig":
@@ -146,8 +156,11 @@ class ObsPipeline:
         self.filter = NavFilter(env_config, obs_config) if obs_config.filter == "kalman" else None
         self.mask_idx = np.array([self.names.index(m) for m in obs_config.mask], dtype=int)
         self.filter_dim = NavFilter.STATE_DIM if self.filter is not None else 0
-        # act.w_smooth_days: the flown arc command and a started flag ride at the end of the state row
-        self.state_dim = self.filter_dim + (3 if self.smooth else 0)
+        # state row: [filter | act.w_smooth_days: the flown arc command and a started flag | obs.age_days: steps]
+        self.smooth_dim = 3 if self.smooth else 0
+        self.age = obs_config.age_days > 0.0
+        self.age_steps_per_day = 86400.0 / float(env_config.control_interval_s)
+        self.state_dim = self.filter_dim + self.smooth_dim + (1 if self.age else 0)
         self.pos_scale_m = position_scale_m(env_config)
         self.station_radius_m = float(env_config.station_radius_m)
         self.ivec_scale_rad = math.radians(env_config.window.lat_halfwidth_deg)
@@ -176,7 +189,7 @@ class ObsPipeline:
         if self.filter is not None:
             fd = self.filter_dim
             z, filter_state = self.filter.update(obs, state[:, :fd])
-            state = np.concatenate([filter_state, state[:, fd:]], axis=1) if self.smooth else filter_state
+            state = np.concatenate([filter_state, state[:, fd:]], axis=1)
             out = np.concatenate([obs, z[:, 6:9] / self.filter.accel_unit], axis=1)
             out[:, 0:3] = z[:, 0:3] / self.filter.pos_scale_m
             out[:, 3:6] = z[:, 3:6] / VEL_SCALE_MPS
@@ -193,6 +206,12 @@ class ObsPipeline:
             out = np.concatenate([out, self.evec_sun(rel_m, rel_rot_mps, obs) / self.evec_scale], axis=1)
         if self.obs_config.drift:
             out = np.concatenate([out, self.drift_rate(rel_m, rel_rot_mps)[:, None] / self.drift_scale_rad_s], axis=1)
+        if self.age:  # the time since the episode's first observation, capped, then one step older
+            steps = state[:, -1]
+            age = np.minimum(steps / self.age_steps_per_day, self.obs_config.age_days) / self.obs_config.age_days
+            out = np.concatenate([out, age[:, None]], axis=1)
+            state = state.copy()
+            state[:, -1] = steps + 1.0
         if self.smooth:  # the arc command flown at the last step (0 before the first)
             out = np.concatenate([out, state[:, self.filter_dim:self.filter_dim + 2]], axis=1)
         out = self.act.obs_to_agent(out, self.thrust_idx)
@@ -206,7 +225,7 @@ class ObsPipeline:
             return self.act.to_env(actions, obs), state
         fd = self.filter_dim
         held = self.act.smooth(actions, state[:, fd:fd + 3])
-        state = np.concatenate([state[:, :fd], held], axis=1)
+        state = np.concatenate([state[:, :fd], held, state[:, fd + 3:]], axis=1)
         return self.act.to_env(actions, obs, w_flown=held[:, :2]), state
 
     def ivec_sun(self, z_w_m: np.ndarray, zdot_w_mps: np.ndarray, obs: np.ndarray) -> np.ndarray:
