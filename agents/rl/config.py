@@ -317,6 +317,9 @@ class RunConfig:
                 # once-per-orbit modulation the N-S job needs
                 raise ValueError(f"train {k} {lam:g} smooths the arc commands of a PPO actor: it needs algo.name ppo "
                                  f"(got {self.algo.name}) and act.w_phase > 0 (got {self.act.w_phase:g})")
+        if self.train.smooth_after_days > 0.0 and self.train.smooth_arcs == 0.0 and self.train.smooth_s == 0.0:
+            raise ValueError(f"train smooth_after_days {self.train.smooth_after_days:g} shapes the smoothness loss: set "
+                             "train.smooth_arcs or train.smooth_s too (or smooth_after_days 0)")
         ObsPipeline(self.env, self.obs, self.act)  # the filter must suit the env (e.g. its action frame)
         for g, env in enumerate(self.mix_env_configs() or ()):
             try:
