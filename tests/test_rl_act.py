@@ -54,14 +54,14 @@ def test_bad_act_settings_name_the_value(raw, message):
 
 def test_run_config_act_section_validated_and_saved():
     cfg = load_run_config(None, sets=["act.deadzone=0.25", "act.accel_unit=next-ets"])
-    # power 2 and w_phase 8 from configs/ppo.yaml
-    assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets", power=2, w_phase=8)
+    # power 2 and w_phase 16 from configs/ppo.yaml
+    assert cfg.act == ActConfig(deadzone=0.25, accel_unit="next-ets", power=2, w_phase=16)
     d = cfg.to_dict()
     assert d["act"] == {"deadzone": 0.25, "deadzone_rescale": True, "accel_unit": "next-ets", "power": 2.0,
-                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 8.0, "s_phase": 0.0, "w_smooth_days": 0.0}
+                        "axis_scale": [1.0, 1.0, 1.0], "w_phase": 16.0, "s_phase": 0.0, "w_smooth_days": 0.0}
     assert RunConfig.from_dict(d) == cfg
     assert ActConfig() == ActConfig(0.0, True, None, 1.0, (1, 1, 1), 0.0)  # the class default: the env action unchanged
-    assert load_run_config(None).act == ActConfig(power=2, accel_unit="next-ets", w_phase=8)  # the released PPO's
+    assert load_run_config(None).act == ActConfig(power=2, accel_unit="next-ets", w_phase=16)  # the released PPO's
     assert ActConfig(accel_unit="1.5e-5").accel_unit == 1.5e-5  # YAML may give a number as a string
     with pytest.raises(ValueError, match=r"--set: act: act deadzone must be in \[0, 1\).*got 2"):
         load_run_config(None, sets=["act.deadzone=2"])
@@ -170,8 +170,8 @@ def test_smoke_train_then_fly_another_spacecraft(tmp_path: Path):
     assert home.act_config == ActConfig(deadzone=0.3, accel_unit="next-ets", power=2, axis_scale=(0, 0.5, 1),
                                         w_phase=4, s_phase=3)
     assert home.model.action_space.shape == (5,)  # s_phase: R, S, W and the e-vector direction
-    assert home.pipeline.act.scale == 1.0 and home.pipeline.names[-5:] == ("ivec_sun_x", "ivec_sun_y", "evec_sun_x",
-                                                                         "evec_sun_y", "drift")
+    assert home.pipeline.act.scale == 1.0 and home.pipeline.names[-6:] == ("ivec_sun_x", "ivec_sun_y", "evec_sun_x",
+                                                                         "evec_sun_y", "drift", "episode_age")
     # the linear schedule went through SB3's save and load: 3e-4 at the start, 0 at the end
     assert home.model.lr_schedule(1.0) == pytest.approx(3e-4) and home.model.lr_schedule(0.0) == 0.0
     away = load_rl_policy(run, scenario=EUTELSAT.with_overrides(station_lon_deg=-115.0))

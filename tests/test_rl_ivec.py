@@ -360,9 +360,9 @@ def test_smoke_train_and_evaluate_with_w_smooth(tmp_path):
     repo = Path(__file__).resolve().parents[1]
     res = subprocess.run([sys.executable, str(repo / "train.py"), "--smoke", "--runs-dir", str(tmp_path), "--name",
                           "smooth", "--set", "act.w_phase=8", "--set", "act.w_smooth_days=0.5", "--set",
-                          "obs.ivec_sun=true"], cwd=repo, capture_output=True, text=True, timeout=240)
-    assert res.returncode == 0, res.stdout + res.stderr
-    pol = load_rl_policy(tmp_path / "smooth")
+                          "obs.ivec_sun=true", "--set", "obs.age_days=0"], cwd=repo, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr  # age_days 0: the w_smooth state is the last (test_rl_age
+    pol = load_rl_policy(tmp_path / "smooth")            # flies both)
     assert pol.pipeline.names[-2:] == ("w_flown_x", "w_flown_y")
     env = gym.make("GeoSK-v0", config=pol.env_config)
     obs, _ = env.reset(seed=3)

@@ -177,7 +177,7 @@ def test_mixed_smoke_run_trains_resumes_reloads_and_evaluates(tmp_path: Path, ca
     assert isinstance(vn, VecNormalize) and vn.obs_rms.count > 2048  # both sessions' statistics, both groups
     eutelsat = GeoSKConfig(station_lon_deg=-115.0, spacecraft="eutelsat-115wb", episode_days=1.0)
     policy = load_rl_policy(run, scenario=eutelsat)
-    assert policy.act_config == ActConfig(accel_unit="next-ets", power=2, w_phase=8)  # power, w_phase: configs/ppo.yaml
+    assert policy.act_config == ActConfig(accel_unit="next-ets", power=2, w_phase=16)  # power, w_phase: configs/ppo.yaml
     assert policy.pipeline.act.scale == pytest.approx(1 / 4.49, rel=1e-2)
     assert policy.env_config.station_lon_deg == -115.0  # the scenario's, not a group's
     out_dir = tmp_path / "ev"

@@ -28,8 +28,8 @@ REPO = Path(__file__).resolve().parents[1]
     (["act.w_phase=0", "train.smooth_arcs=10"], r"smooth_arcs 10 smooths the arc commands .* act.w_phase > 0 \(got 0\)"),
     (["act.w_phase=8", "train.smooth_s=-2"], r"train smooth_s must be >= 0.0, got -2"),
     (["act.w_phase=8", "train.smooth_after_days=-1"], r"train smooth_after_days must be >= 0.0, got -1"),
-    (["act.w_phase=8", "train.smooth_after_days=1"], r"smooth_after_days 1 shapes the smoothness loss: set train"),
-    (["act.w_phase=0", "train.smooth_s=1"], r"smooth_s 1 smooths .* act.w_phase > 0 \(got 0\)"),
+    (["act.w_phase=8", "train.smooth_arcs=0", "train.smooth_s=0", "train.smooth_after_days=1"], r"smooth_after_days 1 shapes the smoothness loss: set train"),
+    (["act.w_phase=0", "train.smooth_arcs=0", "train.smooth_s=1"], r"smooth_s 1 smooths .* act.w_phase > 0 \(got 0\)"),
 ])
 def test_bad_smooth_arcs_names_the_value(sets, message):
     with pytest.raises(ValueError, match=message):

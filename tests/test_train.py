@@ -115,9 +115,10 @@ def test_default_configs_list_every_key():
         cfg = load_run_config(REPO / path)
         assert cfg.algo.name == raw["algo"]["name"]
     # the PPO file's algorithm section is the dataclass defaults (the documented defaults), its observation section
-    # too but for the released PPO's two extra inputs (docs/rl.md try 65)
+    # too but for the released PPO's three extra inputs (docs/rl.md tries 65 and 89)
     ppo = load_run_config(REPO / "configs/ppo.yaml")
-    assert ppo.algo == PPOConfig() and ppo.obs == ObsConfig(ivec_sun=True, drift=True)
+    assert ppo.algo == PPOConfig()
+    assert ppo.obs == ObsConfig(ivec_sun=True, drift=True, age_days=3.0)
 
 
 def test_default_configs_train_the_released_agents():
@@ -219,16 +220,16 @@ def test_space_mismatch_is_a_clear_error(ppo_run: Path, tmp_path: Path):
     other.mkdir()
     shutil.copy(ppo_run / "config.yaml", other / "config.yaml")
     PPO("MlpPolicy", gym.make("Pendulum-v1"), n_steps=64, device="cpu").save(str(other / "model.zip"))
-    with pytest.raises(ValueError, match=r"observation space Box\(.*\(3,\).*does not match.*\(25,\)"):
+    with pytest.raises(ValueError, match=r"observation space Box\(.*\(3,\).*does not match.*\(26,\)"):
         load_rl_policy(other)
-    # the same network, but a config whose pipeline gives another input (no filter: 19 + ivec 2 + drift 1 entries)
+    # the same network, but a config whose pipeline gives another input (no filter: 19 + ivec 2 + drift 1 + age 1 entries)
     nofilter = tmp_path / "nofilter"
     nofilter.mkdir()
     shutil.copy(ppo_run / "model.zip", nofilter / "model.zip")
     cfg = yaml.safe_load((ppo_run / "config.yaml").read_text())
     cfg["obs"]["filter"] = "none"
     (nofilter / "config.yaml").write_text(yaml.safe_dump(cfg))
-    with pytest.raises(ValueError, match=r"\(25,\).*does not match.*\(22,\)"):
+    with pytest.raises(ValueError, match=r"\(26,\).*does not match.*\(23,\)"):
         load_rl_policy(nofilter)
     # and against an env whose action space differs
     policy = load_rl_policy(ppo_run)

@@ -38,8 +38,8 @@ env:
     exit_penalty: 10.0
     deviation_free: 0.25
     lon_factor: 1.0
-    band: 1.0
-    band_weight: 0.0
+    band: 0.5
+    band_weight: 0.5
   terminate_on_exit: true
   integrator:
     rtol: 1.0e-13
@@ -59,6 +59,7 @@ obs:
   ivec_sun: true
   evec_sun: false
   drift: true
+  age_days: 3.0
 act:
   deadzone: 0.0
   deadzone_rescale: true
@@ -68,7 +69,9 @@ act:
   - 1.0
   - 1.0
   - 1.0
-  w_phase: 8.0
+  w_phase: 16.0
+  s_phase: 0.0
+  w_smooth_days: 0.0
 algo:
   name: ppo
   policy: MlpPolicy
@@ -102,7 +105,7 @@ train:
   env_mix:
   - {}
   - episode_days: 6.0
-  seed: 1
+  seed: 2
   device: cpu
   torch_threads: 1
   normalize_obs: true
@@ -119,3 +122,6 @@ train:
   keep_replay_buffers: 1
   log_interval: 1
   progress_bar: true
+  smooth_arcs: 100.0
+  smooth_s: 30.0
+  smooth_after_days: 1.0
