@@ -72,6 +72,6 @@ train:
   keep_replay_buffers: 1
   log_interval: 1
   progress_bar: true
-  smooth_arcs: 0.0            # PPO only (the CAPS loss on the arc commands): 0
-  smooth_s: 0.0               # PPO only: 0
-  smooth_after_days: 0.0      # PPO only: 0
+  smooth_arcs: 0.0            # lambda > 0 (needs act.w_phase): CAPS loss on the arc commands over the replay pairs (0: off)
+  smooth_s: 0.0               # lambda_S > 0: the same on the S output (0: off)
+  smooth_after_days: 0.0      # leaves out pairs younger than this (reads obs episode_age: needs obs.age_days >= it)

@@ -25,11 +25,11 @@ REPO = Path(__file__).resolve().parents[1]
     (["act.w_phase=8", "train.smooth_arcs=-1"], r"train smooth_arcs must be >= 0.0, got -1"),
     (["act.w_phase=8", "train.smooth_arcs=nan"], r"train smooth_arcs"),
     (["act.w_phase=8", "train.smooth_arcs=fast"], r"train smooth_arcs"),
-    (["act.w_phase=0", "train.smooth_arcs=10"], r"smooth_arcs 10 smooths the arc commands .* act.w_phase > 0 \(got 0\)"),
+    (["act.w_phase=0", "train.smooth_arcs=10"], r"smooth_arcs 10 smooths the arc commands.* act.w_phase > 0 \(got 0\)"),
     (["act.w_phase=8", "train.smooth_s=-2"], r"train smooth_s must be >= 0.0, got -2"),
     (["act.w_phase=8", "train.smooth_after_days=-1"], r"train smooth_after_days must be >= 0.0, got -1"),
     (["act.w_phase=8", "train.smooth_arcs=0", "train.smooth_s=0", "train.smooth_after_days=1"], r"smooth_after_days 1 shapes the smoothness loss: set train"),
-    (["act.w_phase=0", "train.smooth_arcs=0", "train.smooth_s=1"], r"smooth_s 1 smooths .* act.w_phase > 0 \(got 0\)"),
+    (["act.w_phase=0", "train.smooth_arcs=0", "train.smooth_s=1"], r"smooth_s 1 smooths.* act.w_phase > 0 \(got 0\)"),
 ])
 def test_bad_smooth_arcs_names_the_value(sets, message):
     with pytest.raises(ValueError, match=message):
@@ -42,9 +42,10 @@ def test_the_arc_outputs_are_w_and_epsilon():
     assert ActConfig().arc_outputs == ()
 
 
-def test_smooth_arcs_needs_ppo():
-    with pytest.raises(ValueError, match=r"smooth_arcs 5 .* needs algo.name ppo \(got sac\)"):
-        load_run_config("sac.yaml", sets=["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_arcs=5"])
+def test_smooth_arcs_with_sac_is_a_smooth_sac():
+    """SAC takes the loss on its replay pairs (tests/test_rl_smooth_sac.py): the config is valid."""
+    cfg = load_run_config("sac.yaml", sets=["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_arcs=5"])
+    assert cfg.train.smooth_arcs == 5.0
 
 
 class _Box3(gym.Env):

@@ -311,12 +311,18 @@ class RunConfig:
         self.eval_env_config()  # the held-out overrides must be valid GeoSK-v0 keys
         for k in ("smooth_arcs", "smooth_s"):
             lam = getattr(self.train, k)
-            if lam > 0.0 and (self.algo.name != "ppo" or self.act.w_phase == 0.0):
+            if lam > 0.0 and self.act.w_phase == 0.0:
                 # the loss smooths the arc commands (w: the R, W outputs under w_phase; ε under s_phase) and the S
-                # throttle over a PPO rollout's consecutive steps; on plain throttles it would flatten the
-                # once-per-orbit modulation the N-S job needs
-                raise ValueError(f"train {k} {lam:g} smooths the arc commands of a PPO actor: it needs algo.name ppo "
-                                 f"(got {self.algo.name}) and act.w_phase > 0 (got {self.act.w_phase:g})")
+                # throttle over consecutive steps (PPO: the rollout's; SAC: the replay pairs, agents/rl/smooth_sac.py);
+                # on plain throttles it would flatten the once-per-orbit modulation the N-S job needs
+                raise ValueError(f"train {k} {lam:g} smooths the arc commands: it needs act.w_phase > 0 "
+                                 f"(got {self.act.w_phase:g})")
+        d = self.train.smooth_after_days
+        if self.algo.name == "sac" and d > 0.0 and (self.train.smooth_arcs > 0.0 or self.train.smooth_s > 0.0):
+            # a replay buffer has no episode index: SAC reads the age from the episode_age input
+            if self.obs.age_days < d or "episode_age" in self.obs.mask:
+                raise ValueError(f"train smooth_after_days {d:g} with SAC reads the episode_age input: it needs "
+                                 f"obs.age_days >= {d:g} (got {self.obs.age_days:g}) and episode_age not in obs.mask")
         if self.train.smooth_after_days > 0.0 and self.train.smooth_arcs == 0.0 and self.train.smooth_s == 0.0:
             raise ValueError(f"train smooth_after_days {self.train.smooth_after_days:g} shapes the smoothness loss: set "
                              "train.smooth_arcs or train.smooth_s too (or smooth_after_days 0)")

@@ -24,6 +24,7 @@ from .mix import MixVecEnv
 from .obs import GeoSKObsVecEnv, ObsPipeline
 from .policy import ALGO_CLASSES
 from .runs import CHECKPOINT_PREFIX, Checkpoint, RunFolder
+from .smooth_sac import SmoothSAC
 
 
 def _obs_vec_env(cfg: RunConfig, env_config: GeoSKConfig, num_envs: int, seed: int,
@@ -79,11 +80,43 @@ def _finite_or_none(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def _smoothness(cfg: RunConfig) -> tuple[dict[int, float], dict[str, tuple[int, ...]]]:
+    """({action component: λ}, {log name: components}) of ``train.smooth_arcs`` / ``smooth_s`` (empty: off)."""
+    t = cfg.train
+    # the arc commands (w of act.w_phase: R = w_y, W = w_x; ε of act.s_phase: e_x, e_y) and the S throttle
+    arcs = cfg.act.arc_outputs if t.smooth_arcs > 0.0 else ()
+    weights = {c: t.smooth_arcs for c in arcs} | ({1: t.smooth_s} if t.smooth_s > 0.0 else {})
+    groups = ({"arc": arcs} if arcs else {}) | ({"s": (1,)} if t.smooth_s > 0.0 else {})
+    return weights, groups
+
+
+def _algo_class(cfg: RunConfig) -> type:
+    """SB3's class for ``algo.name``; SAC with a smoothness loss is :class:`SmoothSAC`."""
+    if cfg.algo.name == "sac" and _smoothness(cfg)[0]:
+        return SmoothSAC
+    return ALGO_CLASSES[cfg.algo.name]
+
+
+def _set_sac_smoothness(cfg: RunConfig, model) -> None:
+    """SmoothSAC's settings from the config (they are not saved with the model); the age filter reads the raw
+    ``episode_age`` input (min(t, c)/c, so t ≥ smooth_after_days ⟺ entry ≥ smooth_after_days / c)."""
+    if not isinstance(model, SmoothSAC):
+        return
+    weights, groups = _smoothness(cfg)
+    skip = None
+    if cfg.train.smooth_after_days > 0.0:
+        names = ObsPipeline(cfg.env, cfg.obs, cfg.act).names
+        skip = (names.index("episode_age"), cfg.train.smooth_after_days / cfg.obs.age_days)
+    model.set_smoothness(weights, groups, skip_age=skip)
+
+
 def _new_model(cfg: RunConfig, venv):
-    algo_cls = ALGO_CLASSES[cfg.algo.name]
+    algo_cls = _algo_class(cfg)
     kwargs = cfg.algo.sb3_kwargs()
     policy = kwargs.pop("policy")
-    return algo_cls(policy, venv, seed=cfg.train.seed, device=cfg.train.device, verbose=0, **kwargs)
+    model = algo_cls(policy, venv, seed=cfg.train.seed, device=cfg.train.device, verbose=0, **kwargs)
+    _set_sac_smoothness(cfg, model)
+    return model
 
 
 def monitor_file(run: RunFolder, start: int) -> Path:
@@ -109,7 +142,7 @@ def find_resumable_checkpoint(cfg: RunConfig, run: RunFolder) -> tuple[Checkpoin
                     vn = pickle.load(fh)
                 if not isinstance(vn, VecNormalize):
                     raise ValueError(f"{ck.vecnormalize.name} holds a {type(vn).__name__}, not a VecNormalize")
-            ALGO_CLASSES[cfg.algo.name].load(str(ck.model), device=cfg.train.device)
+            _algo_class(cfg).load(str(ck.model), device=cfg.train.device)
         except Exception as exc:  # noqa: BLE001 — any damage (zip, pickle, torch) means: not this checkpoint
             reasons.append(f"{ck.model.name}: cannot be loaded ({type(exc).__name__}: {exc})")
             continue
@@ -125,7 +158,8 @@ def _load_checkpoint(cfg: RunConfig, run: RunFolder, ck: Checkpoint):
     if needs_vn:
         venv = VecNormalize.load(str(ck.vecnormalize), venv.venv)
         venv.training = True
-    model = ALGO_CLASSES[cfg.algo.name].load(str(ck.model), env=venv, device=cfg.train.device)
+    model = _algo_class(cfg).load(str(ck.model), env=venv, device=cfg.train.device)
+    _set_sac_smoothness(cfg, model)
     if hasattr(model, "replay_buffer"):
         if ck.replay_buffer is not None:
             model.load_replay_buffer(str(ck.replay_buffer))
@@ -218,11 +252,8 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
 
     eval_cb = None
     callbacks: list[BaseCallback] = [GeoSKStats()]
-    if t.smooth_arcs > 0.0 or t.smooth_s > 0.0:
-        # the arc commands (w of act.w_phase: R = w_y, W = w_x; ε of act.s_phase: e_x, e_y) and the S throttle
-        arcs = cfg.act.arc_outputs if t.smooth_arcs > 0.0 else ()
-        weights = {c: t.smooth_arcs for c in arcs} | ({1: t.smooth_s} if t.smooth_s > 0.0 else {})
-        groups = ({"arc": arcs} if arcs else {}) | ({"s": (1,)} if t.smooth_s > 0.0 else {})
+    if (t.smooth_arcs > 0.0 or t.smooth_s > 0.0) and cfg.algo.name == "ppo":  # SAC: SmoothSAC (_new_model)
+        weights, groups = _smoothness(cfg)
         skip = int(round(t.smooth_after_days * 86400.0 / cfg.env.control_interval_s))
         callbacks.append(ActionSmoothness(weights, cfg.algo.batch_size, groups, skip_steps=skip))
     if t.eval_freq > 0:
