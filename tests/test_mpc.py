@@ -131,6 +131,21 @@ def test_registry_builds_mpc_behind_the_filter():
     assert type(pol).__name__ == "NavFilteredPolicy" and isinstance(pol.policy, MPCPolicy)
 
 
+def test_per_axis_targets_and_the_lat022_entry():
+    """lat_target_fraction sets the latitude target apart (0.26 × 0.1° − 0.004° = 0.022°: mpc-lat022, the released
+    PPO's latitude); the longitude keeps target_fraction; each is checked as target_fraction is."""
+    pol, _ = make_policy("mpc-lat022", evaluation_config(None, 1.0))
+    assert pol.policy.lat_target_deg == pytest.approx(0.022, abs=1e-12)
+    assert pol.policy.lon_target_deg == pytest.approx(0.046, abs=1e-12)
+    one = MPCPolicy(dict(episode_days=1.0), dict(lon_target_fraction=0.3))
+    assert one.lon_target_deg == pytest.approx(0.026) and one.lat_target_deg == pytest.approx(0.046)
+    for bad in (dict(lat_target_fraction=1.5), dict(lon_target_fraction=-0.2), dict(lat_target_fraction="x")):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            MPCConfig(**bad)
+    with pytest.raises(ValueError, match=r"leaves no error target: target fractions × window half-widths = 0.05°, 0.004°"):
+        MPCPolicy(dict(episode_days=1.0), dict(lat_target_fraction=0.04))
+
+
 def test_radial_window_adds_a_radial_target():
     """With a radial limit in the env window the plan also holds |ΔR| within target_fraction × that limit."""
     pol = MPCPolicy(dict(episode_days=1.0, window=dict(radial_halfwidth_m=20000.0)), REPO / "configs" / "mpc.yaml")
@@ -141,7 +156,7 @@ def test_radial_window_adds_a_radial_target():
     assert dv is not None and np.linalg.norm(dv, axis=1).sum() > 0.0
 
 
-@pytest.mark.parametrize("name", ["mpc+nav", "oracle+nav"])
+@pytest.mark.parametrize("name", ["mpc+nav", "mpc-lat022+nav", "oracle+nav"])
 def test_nav_suffix_refused_where_it_has_no_meaning(name):
     from agents.benchmark.registry import baseline_names, nav_baseline
 

@@ -37,6 +37,8 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
 * **Error target**: λ_t = φ_t = ``target_fraction`` × the env window half-widths (0.5 → ±0.05° in the ±0.1°
   default window) minus ``nav_margin_deg`` for the navigation and prediction error between two plannings. With a
   radial window in the env config a radial row |R_free + δ_R| ≤ target_fraction × radial half-width is added.
+  ``lon_target_fraction`` / ``lat_target_fraction`` set one axis apart: ``mpc-lat022`` (``configs/mpc_lat022.yaml``)
+  is the MPC held to the released PPO's latitude, ±0.026° − 0.004° = ±0.022°, its longitude as ``mpc``.
   Slack keeps the problem feasible whatever the state (an injection far outside the target, a thrust bound too
   weak for the drift): the violation is then minimised, never an exception.
 * **Solver**: Clarabel (Goulart & Chen 2024, interior point for conic programs). The matrix A of the constraints
@@ -142,6 +144,8 @@ class MPCConfig(ConfigIO):
     horizon_days: float = 2.0        # prediction/control horizon
     replan_hours: float = 3.0        # time between two plannings (rounded to whole control intervals, ≥ 1)
     target_fraction: float = 0.5     # error target as a fraction of the env window half-widths (0.5: ±0.05°)
+    lon_target_fraction: float | None = None  # per-axis overrides of target_fraction (None: target_fraction), e.g.
+    lat_target_fraction: float | None = None  # the MPC at another controller's error bounds (configs/mpc_lat022.yaml)
     nav_margin_deg: float = 0.004    # subtracted from the longitude/latitude targets (navigation + prediction)
     slack_weight: float = 10.0       # ρ: cost of 1 m of target violation per sample, in mm/s of Δv
     planning_force_model: Any = None  # None: the env's force model; or a preset name / ForceModel mapping
@@ -159,9 +163,13 @@ class MPCConfig(ConfigIO):
                      "planning_atol_m", "solver_tol"):
             s(self, name, check_number(f"MPC {name}", getattr(self, name), positive=True))
         s(self, "nav_margin_deg", check_number("MPC nav_margin_deg", self.nav_margin_deg, nonnegative=True))
-        if self.target_fraction > 1.0:
-            raise ValueError(f"MPC target_fraction must be in (0, 1] (a fraction of the window), got "
-                             f"{self.target_fraction}")
+        for name in ("lon_target_fraction", "lat_target_fraction"):
+            if getattr(self, name) is not None:
+                s(self, name, check_number(f"MPC {name}", getattr(self, name), positive=True))
+        for name in ("target_fraction", "lon_target_fraction", "lat_target_fraction"):
+            v = getattr(self, name)
+            if v is not None and v > 1.0:
+                raise ValueError(f"MPC {name} must be in (0, 1] (a fraction of the window), got {v}")
         for name, lo in (("solver_max_iter", 1), ("solver_refine_max_iter", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
@@ -455,12 +463,13 @@ class MPCPolicy(Policy):
         self.STATE_DIM = C_PLAN + 3 * self.n_keep
         w = c.window
         r0 = self.station_radius_m
-        lon_t = cfg.target_fraction * w.lon_halfwidth_deg - cfg.nav_margin_deg
-        lat_t = cfg.target_fraction * w.lat_halfwidth_deg - cfg.nav_margin_deg
+        f_lon = cfg.target_fraction if cfg.lon_target_fraction is None else cfg.lon_target_fraction
+        f_lat = cfg.target_fraction if cfg.lat_target_fraction is None else cfg.lat_target_fraction
+        lon_t = f_lon * w.lon_halfwidth_deg - cfg.nav_margin_deg
+        lat_t = f_lat * w.lat_halfwidth_deg - cfg.nav_margin_deg
         if lon_t <= 0.0 or lat_t <= 0.0:
-            raise ValueError(f"MPC nav_margin_deg ({cfg.nav_margin_deg}) leaves no error target: target_fraction × "
-                             f"window half-widths = {cfg.target_fraction * w.lon_halfwidth_deg}°, "
-                             f"{cfg.target_fraction * w.lat_halfwidth_deg}°")
+            raise ValueError(f"MPC nav_margin_deg ({cfg.nav_margin_deg}) leaves no error target: target fractions × "
+                             f"window half-widths = {f_lon * w.lon_halfwidth_deg}°, {f_lat * w.lat_halfwidth_deg}°")
         self.lon_target_deg, self.lat_target_deg = lon_t, lat_t
         rad_max = None if w.radial_halfwidth_m is None else cfg.target_fraction * w.radial_halfwidth_m
         fm = cfg.planning_force_model
