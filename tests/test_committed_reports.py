@@ -81,3 +81,19 @@ def test_test_suite_report_is_the_release_command_on_todays_files():
     assert _json(TEST / "leaderboard.json") == _roundtrip(build_leaderboard(TEST))
     for f in ("leaderboard.md", "leaderboard.csv", "leaderboard.png", "report.html", "report.md", "pareto.png"):
         assert (TEST / f).is_file(), f
+
+
+TEST_MPC_LAT = ROOT / "docs" / "reports" / "test-mpc-lat022"
+
+
+def test_mpc_lat022_test_report_is_its_command_on_todays_files():
+    """docs/reports/test-mpc-lat022 = `python evaluate.py --suite test --policy mpc-lat022 --out
+    docs/reports/test-mpc-lat022`: the MPC held to the released PPO's latitude (the yardstick at the agent's own error
+    bounds, left out of the suite's default set for time), on every test scenario at full length."""
+    rec = _json(TEST_MPC_LAT / "suite.json")
+    suite = load_suite("test")
+    assert rec["suite"] == "test" and rec["days"] is None and rec["seeds"] == [0, 1, 2]
+    assert rec["done"] == suite.names and rec["policies"] == ["mpc-lat022"]
+    for scn in suite.scenarios:
+        check_evaluation_folder(TEST_MPC_LAT / scn.name, scn.evaluation_config(), scn.days, ["mpc-lat022"])
+    assert _json(TEST_MPC_LAT / "leaderboard.json") == _roundtrip(build_leaderboard(TEST_MPC_LAT))

@@ -284,7 +284,7 @@ def test_the_oracle_is_listed_as_a_bound_never_ranked():
 
 
 def test_suite_default_policy_set():
-    """--suite without --policy: every default policy but the four left out (recorded with the reason)."""
+    """--suite without --policy: every default policy but the five left out (recorded with the reason)."""
     from agents.benchmark.cli import SUITE_SKIPPED, default_policies, default_suite_policies, parse_args
 
     assert set(SUITE_SKIPPED) <= set(default_policies())

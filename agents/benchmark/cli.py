@@ -72,7 +72,7 @@ def _positive(text: str) -> float:
 
 DEFAULT_BASELINES = ("tpm-case1", "tpm-case2", "tpm-case3", "tpm-case1b", "tpm-case2b", "tpm-case3b", "lqr",
              # the same behind the navigation filter (agents/policies/nav.py), and the LQR on the raw fix
-             "tpm-case1+nav", "tpm-case2+nav", "tpm-case2b+nav", "lqr-raw", "lqr+nav", "mpc", "oracle")
+             "tpm-case1+nav", "tpm-case2+nav", "tpm-case2b+nav", "lqr-raw", "lqr+nav", "mpc", "mpc-lat022", "oracle")
 
 
 def default_policies() -> list[str]:
@@ -81,13 +81,16 @@ def default_policies() -> list[str]:
 
 
 # Left out of a suite run's default set (``--policy`` still runs them): on the train scenario, the default one-year
-# evaluation (docs/reports/year), the first three leave the window and the fourth costs far more than another.
+# evaluation (docs/reports/year), the first three leave the window and the fourth costs far more than another; the
+# fifth is a yardstick run on its own (the suite's time).
 SUITE_SKIPPED = {
     "tpm-case2": "leaves the window on the train scenario (up to 138 violations, 0.163 deg; the 'b' variant holds it)",
     "tpm-case3": "leaves the window on the train scenario (up to 463 violations, 0.288 deg; the 'b' variant holds it)",
     "tpm-case2+nav": "leaves the window on the train scenario (up to 106 violations; tpm-case2b+nav holds it)",
     "tpm-case1b": "costlier on the train scenario than tpm-case1+nav at similar errors (116.2 vs 72.1 m/s/yr, "
                   "0.015 vs 0.021 deg); tpm-case1, the method as published, stays",
+    "mpc-lat022": "a second MPC (the released PPO's latitude bound) would add ~4 min to the suite's ~20; its own "
+                  "test run: evaluate.py --suite test --policy mpc-lat022 --out docs/reports/test-mpc-lat022",
 }
 
 

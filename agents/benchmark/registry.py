@@ -21,6 +21,8 @@ Names (:data:`BASELINES`):
 ``lqr-ss``      the same as ``lqr`` on the Schweighart–Sedwick J2 model
 ``none``        no thrust (the uncontrolled drift, for reference)
 ``mpc``         receding-horizon minimum-fuel MPC behind the navigation filter (``configs/mpc.yaml``, agents/policies/mpc.py)
+``mpc-lat022``  the same MPC with its latitude target at ±0.022°, the released PPO's largest latitude error
+                (``configs/mpc_lat022.yaml``): the MPC at the agent's own error bounds
 ``oracle``      TRUE-state controller: a bound, not a competitor (``configs/oracle.yaml``, agents/policies/oracle.py)
 ``NAME+nav``    any name above behind the navigation filter (:class:`agents.policies.nav.NavFilteredPolicy`: the CW
                 constant-gain filter of the RL agents, fed the thrust the policy commanded), e.g. ``tpm-case2b+nav``;
@@ -107,20 +109,20 @@ def _lqr(model: str, observer: bool = True) -> BaselineSpec:
                         nav_build=_lqr_builder(model, False))
 
 
-def _mpc() -> BaselineSpec:
+def _mpc(config: str = "mpc.yaml", what: str = "") -> BaselineSpec:
     """``mpc``: the receding-horizon convex MPC (agents/policies/mpc.py) behind the navigation filter."""
     def build(cfg: GeoSKConfig) -> Policy:
         from ..policies.mpc import MPCPolicy
         from ..policies.nav import NavFilteredPolicy
 
-        return NavFilteredPolicy(MPCPolicy(cfg, packaged_config("mpc.yaml")), cfg)
+        return NavFilteredPolicy(MPCPolicy(cfg, packaged_config(config)), cfg)
 
     def raw(cfg: GeoSKConfig) -> Policy:  # behind '+nav' the filter comes from the suffix
         from ..policies.mpc import MPCPolicy
 
-        return MPCPolicy(cfg, packaged_config("mpc.yaml"))
+        return MPCPolicy(cfg, packaged_config(config))
 
-    return BaselineSpec("receding-horizon minimum-fuel MPC (SOCP, Clarabel) behind the navigation filter",
+    return BaselineSpec("receding-horizon minimum-fuel MPC (SOCP, Clarabel) behind the navigation filter" + what,
                         {"action_mode": "throttle", "action_frame": "RSW"}, build, nav_build=raw)
 
 
@@ -142,6 +144,7 @@ BASELINES: dict[str, BaselineSpec] = {
     "lqr-ss": _lqr("ss"),
     "none": BaselineSpec("no thrust (uncontrolled drift)", {}, ZeroPolicy),
     "mpc": _mpc(),
+    "mpc-lat022": _mpc("mpc_lat022.yaml", ", latitude held to ±0.022° (the released PPO's)"),
     "oracle": BaselineSpec("true-state two-arcs-a-day controller, a bound (agents/policies/oracle.py)",
                            {"action_mode": "pulse", "action_frame": "RSW"}, _oracle),
 }
@@ -175,7 +178,8 @@ def released_agents() -> list[str]:
 
 
 # Baselines that take no ``+nav`` suffix: ``mpc`` already runs behind the filter, ``oracle`` reads the true state.
-NO_NAV = {"mpc": "already runs behind the navigation filter", "oracle": "reads the true state, not the fix"}
+NO_NAV = {"mpc": "already runs behind the navigation filter", "mpc-lat022": "already runs behind the navigation filter",
+          "oracle": "reads the true state, not the fix"}
 
 
 def baseline_names(nav: bool = True) -> list[str]:
