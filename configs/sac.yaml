@@ -12,23 +12,25 @@ env:                          # GeoSK-v0 keyword arguments (README "Arguments");
     deviation_weight: 4.0     # x^2 cost from the station point on (deviation_free 0), 4 at the edge in latitude ...
     lon_factor: 0.5           # ... and 2 in longitude: weight 2 on both held 0.033 deg / 0.050 deg (docs/rl.md try 33)
     deviation_free: 0.0
+    band: 0.3                 # each axis beyond 0.3 of the half-width (0.03 deg) costs band_weight per step: the
+    band_weight: 2.0          # released SAC, try 108, holds 0.029 deg in latitude (weight 1: 0.055 deg; docs/rl.md 104-109)
 obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl/obs.py)
   filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
   mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
   filter_accel_sigma_mps2: 5.0e-7
   filter_bias_walk_mps2: 1.0e-7
   filter_natural_accel: true
-  ivec_sun: false             # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
+  ivec_sun: true              # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
   evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries)
-  drift: false                # append the mean longitude drift rate (1 entry; the released PPO's input)
-  age_days: 0.0               # c > 0: append the episode age, capped at c days (0: off)
+  drift: true                 # append the mean longitude drift rate (1 entry; the released PPO's input)
+  age_days: 3.0               # c > 0: append the episode age, capped at c days (0: off; read by smooth_after_days)
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)
   deadzone: 0.1               # per component |a| <= deadzone -> coast, above rescaled onto (0, 1] (0: off)
   deadzone_rescale: true      # false: above the dead zone a is kept (smallest thrust = deadzone)
   accel_unit: next-ets        # an action of 1 is Next-ETS's F/m0 on every spacecraft (null: each one's own thrust)
   power: 1.0                  # per component sign(a)|a|^power after the dead zone: small outputs thrust little (1: off)
   axis_scale: [1.0, 1.0, 1.0]   # R, S, W components times these, each in [0, 1] (0 removes an axis)
-  w_phase: 0.0                # k > 0: R and W outputs = a direction for the inclination vector, flown as
+  w_phase: 16.0               # k > 0: R and W outputs = a direction for the inclination vector, flown as
                               # cross-track arcs A·sign(c)|c|^k at the orbit phase it sets (0: off)
   s_phase: 0.0                # k > 0: two more network outputs, a direction for the eccentricity vector, flown as
                               # along-track arcs B·sign(c)|c|^k added to the S throttle (0: off; needs obs.evec_sun)
@@ -55,6 +57,9 @@ algo:                         # any keyword of SB3's SAC (the run's config.yaml 
 train:
   total_timesteps: 500000     # SAC is gradient-bound: 326-516 steps/s beside one or two PPO runs on 2 cores (16-26 min)
   num_envs: 16
+  env_mix:                    # half the envs fly 6-day episodes (many episode starts), as the PPO's
+    - {}
+    - {episode_days: 6.0}
   seed: 0
   device: cpu
   torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's
@@ -72,6 +77,7 @@ train:
   keep_replay_buffers: 1
   log_interval: 1
   progress_bar: true
-  smooth_arcs: 0.0            # lambda > 0 (needs act.w_phase): CAPS loss on the arc commands over the replay pairs (0: off)
-  smooth_s: 0.0               # lambda_S > 0: the same on the S output (0: off)
-  smooth_after_days: 0.0      # leaves out pairs younger than this (reads obs episode_age: needs obs.age_days >= it)
+  smooth_arcs: 10.0           # lambda > 0 (needs act.w_phase): CAPS loss on the arc commands over the replay pairs (0: off);
+                              # without it the arc SAC left the window (try 103); the PPO's 100 / 30 froze it (try 99)
+  smooth_s: 3.0               # lambda_S > 0: the same on the S output (0: off)
+  smooth_after_days: 1.0      # leaves out pairs younger than this (reads obs episode_age: needs obs.age_days >= it)

@@ -115,7 +115,7 @@ def test_the_settings_are_not_saved_and_a_saved_model_loads_as_sac(tmp_path):
 
 
 @pytest.mark.parametrize("sets, message", [
-    (["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_arcs=5", "train.smooth_after_days=1"],
+    (["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_arcs=5", "train.smooth_after_days=1", "obs.age_days=0"],
      r"smooth_after_days 1 with SAC reads the episode_age input: it needs obs.age_days >= 1 \(got 0\)"),
     (["act.w_phase=8", "obs.ivec_sun=true", "train.smooth_arcs=5", "train.smooth_after_days=2", "obs.age_days=1"],
      r"needs obs.age_days >= 2 \(got 1\)"),

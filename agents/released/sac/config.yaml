@@ -38,6 +38,8 @@ env:
     exit_penalty: 10.0
     deviation_free: 0.0
     lon_factor: 0.5
+    band: 0.3
+    band_weight: 2.0
   terminate_on_exit: true
   integrator:
     rtol: 1.0e-13
@@ -54,11 +56,22 @@ obs:
   filter_accel_sigma_mps2: 5.0e-07
   filter_bias_walk_mps2: 1.0e-07
   filter_natural_accel: true
+  ivec_sun: true
+  evec_sun: false
+  drift: true
+  age_days: 3.0
 act:
   deadzone: 0.1
   deadzone_rescale: true
   accel_unit: next-ets
   power: 1.0
+  axis_scale:
+  - 1.0
+  - 1.0
+  - 1.0
+  w_phase: 16.0
+  s_phase: 0.0
+  w_smooth_days: 0.0
 algo:
   name: sac
   policy: MlpPolicy
@@ -91,7 +104,9 @@ algo:
 train:
   total_timesteps: 500000
   num_envs: 16
-  env_mix: null
+  env_mix:
+  - {}
+  - episode_days: 6.0
   seed: 0
   device: cpu
   torch_threads: 1
@@ -108,4 +123,7 @@ train:
   checkpoint_freq: 250000
   keep_replay_buffers: 1
   log_interval: 1
-  progress_bar: false
+  progress_bar: true
+  smooth_arcs: 10.0
+  smooth_s: 3.0
+  smooth_after_days: 1.0
