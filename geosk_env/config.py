@@ -199,7 +199,10 @@ class GeoSKConfig:
         return config_from_yaml(cls, path, "config")
 
     def with_overrides(self, **overrides: Any) -> "GeoSKConfig":
-        """A copy with keys replaced; nested dataclass keys accept mappings of their own keys."""
+        """A copy with keys replaced; nested dataclass keys accept mappings of their own keys, merged into the current
+        values (``spacecraft={"thrust_n": 0.1}`` overrides the current spacecraft's thrust, a preset's included; the
+        copy holds the complete mapping). A spacecraft mapping given whole (a file, ``GeoSKConfig(spacecraft=...)``)
+        must name every key."""
         known = {f.name for f in fields(self)}
         unknown = sorted(set(overrides) - known)
         if unknown:
@@ -207,6 +210,8 @@ class GeoSKConfig:
         merged = {}
         for k, v in overrides.items():
             cur = getattr(self, k)
+            if k == "spacecraft" and isinstance(cur, str) and isinstance(v, Mapping):
+                cur = SPACECRAFT_PRESETS[cur]  # a partial mapping overrides the preset's keys (recorded in full)
             if is_dataclass(cur) and isinstance(v, Mapping):
                 base = asdict(cur)
                 bad = sorted(set(v) - set(base))

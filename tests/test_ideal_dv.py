@@ -168,7 +168,8 @@ def test_eccentricity_control_cost_with_a_large_area():
     of the inclined ecliptic and the Sun's distance, ±3.4 % in SRP); the separate cost (v/2)·(e_r − e_c)·(ellipse
     perimeter per year ≈ π(1 + cos ε)) to 5 %; the folded cost against its second-order average
     Σ_d (v Δe_d)²·(5/32)/N (Δe's direction uniformly distributed about the node line) to 30 %."""
-    cfg = GeoSKConfig(spacecraft={"mass_kg": 4500.0, "area_m2": 400.0, "cr": 1.3, "thrust_n": 0.075, "isp_s": 1544.0})
+    cfg = GeoSKConfig(spacecraft={"mass_kg": 4500.0, "area_m2": 400.0, "cr": 1.3, "thrust_n": 0.075, "isp_s": 1544.0,
+                                  "propellant_kg": 330.0})
     lim = physical_limit(cfg, DAYS, 0.05, step_s=3600.0)
     assert lim.ecc_natural == pytest.approx(srp_eccentricity_radius(cfg), rel=0.05)
     assert lim.ecc_held == pytest.approx(0.5 * math.radians(0.05 - lim.drift_share_deg), rel=1e-9)

@@ -11,3 +11,4 @@ spacecraft:
   cr: 1.3
   thrust_n: 0.083
   isp_s: 1600.0
+  propellant_kg: 330.0   # our assumption (the Next-ETS load); one year takes ~10 kg of it

@@ -159,7 +159,15 @@ class Spacecraft:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> "Spacecraft":
-        return dataclass_from_mapping(cls, data, "spacecraft")
+        """Every field given: a partial mapping would take the Next-ETS values for the rest without a word (an
+        SPT-100 spacecraft flying with Next-ETS's 330 kg of propellant), so a missing key is an error naming it."""
+        sc = dataclass_from_mapping(cls, data, "spacecraft")
+        missing = [f.name for f in fields(cls) if f.name not in data]
+        if missing:
+            raise ValueError(f"spacecraft mapping is missing {missing}: give every key "
+                             f"({', '.join(f.name for f in fields(cls))}) or a preset name "
+                             f"({', '.join(sorted(SPACECRAFT_PRESETS))})")
+        return sc
 
 
 SPACECRAFT_PRESETS: dict[str, Spacecraft] = {
