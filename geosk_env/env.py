@@ -10,11 +10,22 @@ from gymnasium import spaces
 
 from .config import GeoSKConfig, load_config
 from .engine import Engine, real_array
+from .resources import scenario_file, scenario_names
 from .observe import OBS_DIM, OBS_HIGH, OBS_LOW
 
 
 def resolve_config(config: GeoSKConfig | str | Path | dict | None, overrides: dict[str, Any]) -> GeoSKConfig:
-    """A config object, a YAML path or a mapping, then keyword overrides (unknown keys raise)."""
+    """A config object, a YAML path, a shipped scenario's name or a mapping, then keyword overrides (unknown keys
+    raise). The override ``scenario=NAME|FILE`` loads a benchmark scenario (``configs/scenarios/<NAME>.yaml``) as
+    the config, as it is in the file."""
+    overrides = dict(overrides)
+    scenario = overrides.pop("scenario", None)
+    if scenario is not None:
+        if config is not None:
+            raise ValueError("give config= or scenario=, not both")
+        config = scenario_file(scenario)
+    elif isinstance(config, str) and not Path(config).exists() and config in scenario_names():
+        config = scenario_file(config)  # a benchmark scenario by name
     base = load_config(GeoSKConfig, config)
     return base.with_overrides(**overrides) if overrides else base
 
@@ -100,8 +111,10 @@ class GeoSKEnv(gym.Env):
     An env is not thread-safe: a second thread entering ``step()`` or ``reset()`` meanwhile gets a RuntimeError.
 
     ## Arguments
-    `gym.make("GeoSK-v0", config=None, render_mode=None, **overrides)`; ``config`` is a YAML path, a mapping or a
-    ``GeoSKConfig``; keyword overrides replace its keys (nested ones take mappings):
+    `gym.make("GeoSK-v0", config=None, render_mode=None, **overrides)`; ``config`` is a YAML path, a mapping, a
+    ``GeoSKConfig`` or a benchmark scenario's name; `gym.make("GeoSK-v0", scenario="test-105w-2028-spt100")` loads a
+    benchmark scenario (``configs/scenarios/<name>.yaml``, or a scenario file) as it is in its file; keyword
+    overrides replace its keys (nested ones take mappings):
 
     | key | default | meaning |
     |---|---|---|
@@ -110,7 +123,7 @@ class GeoSKEnv(gym.Env):
     | epoch_range_days | 0 | start epochs drawn in [epoch, epoch + range] |
     | episode_days | 30 | episode length |
     | control_interval_s | 1800 | Δt between actions |
-    | spacecraft | "next-ets" | preset ("next-ets", "eutelsat-115wb") or mapping mass_kg, area_m2, cr, thrust_n, isp_s, propellant_kg (presets: 330 kg, 75 kg) |
+    | spacecraft | "next-ets" | preset ("next-ets", "eutelsat-115wb") or mapping mass_kg, area_m2, cr, thrust_n, isp_s, propellant_kg (presets: 330 kg, 75 kg); in a file every key, as an override a part (merged into the current spacecraft) |
     | force_model | "full" | preset ("full", "sun-moon", "j2", "two-body") or mapping degree, order, bodies, srp, shadow, eop ("simple", "ocean_tides", "full": IERS 2010 sub-daily EOP) |
     | window | ±0.1°, ±0.1°, no radial limit | lon_halfwidth_deg, lat_halfwidth_deg, radial_halfwidth_m |
     | gps_noise | Table 3 | radial_m, along_m, cross_m, radial_mps, along_mps, cross_mps |
@@ -121,9 +134,27 @@ class GeoSKEnv(gym.Env):
     | integrator | DOP853 defaults | rtol, atol_position_m, atol_velocity_mps, atol_mass_kg, max_step_s, max_steps |
 
     ## Info
-    Each step: true RSW deviation (m, m/s), longitude/latitude errors (deg), radial error (m), ΔV this step and
-    total (m/s), propellant used and remaining (kg), ``propellant_exhausted``, thrust on-time (s, this step and
-    total), window flags, the true state and the fix (EME2000), elapsed time, and ``reward_terms`` (see Rewards).
+    Which of `reset` and `step` returns each key: column *from* (the batched env: each value with a leading axis N).
+
+    | key | from | shape | unit | meaning |
+    |---|---|---|---|---|
+    | `t_s` | reset, step | – | s | time since ``epoch`` (TT), the start offset included |
+    | `elapsed_s` | reset, step | – | s | time since this episode's start |
+    | `rsw_deviation_m` | reset, step | (3,) | m | true position − station point, station RSW |
+    | `rsw_velocity_deviation_mps` | reset, step | (3,) | m/s | true velocity − station velocity, station RSW |
+    | `lon_err_deg`, `lat_err_deg` | reset, step | – | deg | true geocentric longitude, latitude − the station's |
+    | `radial_err_m` | reset, step | – | m | true radius − station radius |
+    | `r_eme2000_m`, `v_eme2000_mps` | reset, step | (3,) | m, m/s | true state, EME2000 |
+    | `fix_eme2000` | reset, step | (6,) | m, m/s | the GPS fix (position, velocity), EME2000 |
+    | `mass_kg` | reset, step | – | kg | current mass |
+    | `epoch_offset_s` | reset | – | s | this episode's start after ``epoch`` (drawn in [0, ``epoch_range_days``]) |
+    | `dv_mps`, `dv_total_mps` | step | – | m/s | ΔV of this step (rocket equation), and since the reset |
+    | `propellant_used_kg`, `propellant_remaining_kg` | step | – | kg | m₀ − m, and m − the dry mass |
+    | `propellant_exhausted` | step | – | bool | the mass reached the dry mass (Episode End) |
+    | `thrust_on_time_s`, `thrust_on_time_total_s` | step | – | s | thrust on-time of this step, and since the reset |
+    | `outside_window`, `outside_lon`, `outside_lat`, `outside_radial` | step | – | bool | outside the window (any axis, each axis) at the end of the step |
+    | `rhs_calls` | step | – | – | force-model evaluations of this step's integration |
+    | `reward_terms` | step | dict | – | the six signed reward terms (alive, dv, deviation, band, outside, exit; see Rewards) |
 
     ## Version History
     The id stays ``GeoSK-v0`` while the default scenario's observations, rewards and results stay the same

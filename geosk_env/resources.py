@@ -49,3 +49,28 @@ def resolve_config_path(path: str | Path) -> Path:
         return packaged_config(p.name)
     except FileNotFoundError:
         return p
+
+
+SCENARIO_DIR = "scenarios"  # configs/scenarios/<name>.yaml: the benchmark's named scenarios
+
+
+def scenario_names() -> list[str]:
+    """Every shipped scenario (``configs/scenarios/*.yaml``), sorted."""
+    return sorted(p.stem for p in (configs_dir() / SCENARIO_DIR).glob("*.yaml"))
+
+
+def scenario_file(ref: str | Path) -> Path:
+    """The file of a shipped scenario ``name`` (``test-105w-2028-spt100``) or the scenario file ``ref`` itself (a
+    path: it contains a separator or ends in ``.yaml``/``.yml``); ValueError listing the shipped names,
+    FileNotFoundError naming a missing file."""
+    text = str(ref)
+    if isinstance(ref, Path) or "/" in text or "\\" in text or text.endswith((".yaml", ".yml")):
+        p = Path(text)
+        if not p.is_file():
+            raise FileNotFoundError(f"scenario file not found: {p}")
+        return p
+    p = configs_dir() / SCENARIO_DIR / f"{text}.yaml"
+    if Path(text).name != text or not text or not p.is_file():
+        raise ValueError(f"unknown scenario {text!r}; valid: {', '.join(scenario_names())} (or a scenario file, "
+                         "path/to/scenario.yaml)")
+    return p
