@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import geosk_env  # noqa: F401  (registers GeoSK-v0)
+from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.constants import G0_STANDARD
 from geosk_env.dynamics.propagator import ForceModel, IntegratorSettings, Propagator, Spacecraft
 from geosk_env.env import GeoSKEnv
@@ -574,3 +575,79 @@ def test_single_env_info_is_the_batched_info_row():
             assert np.array_equal(info[k], v), k
     assert obs.dtype == np.float32 and obs.shape == (19,) and type(reward) is float
     assert type(term) is bool and type(trunc) is bool
+
+
+def _info_table_keys() -> dict[str, set[str]]:
+    """The keys of the docstring's Info table, by what returns them (reset / step)."""
+    import re
+
+    from geosk_env.env import GeoSKEnv
+
+    doc = GeoSKEnv.__doc__
+    block = doc[doc.index("## Info"):doc.index("## Version History")]
+    out: dict[str, set[str]] = {"reset": set(), "step": set()}
+    for line in block.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 5 and cells[0].startswith("`"):
+            for key in re.findall(r"`([a-z0-9_]+)`", cells[0]):
+                for where in ("reset", "step"):
+                    if where in cells[1]:
+                        out[where].add(key)
+    return out
+
+
+def test_info_table_lists_every_key_reset_and_step_return():
+    """The env reference's Info table (docstring and README) names every key, with its unit, that reset and step
+    return, and no other."""
+    table = _info_table_keys()
+    env = GeoSKEnv(episode_days=0.1)
+    _, info0 = env.reset(seed=0)
+    _, _, _, _, info1 = env.step(np.zeros(3, dtype=np.float32))
+    assert set(info0) == table["reset"], (set(info0) ^ table["reset"])
+    assert set(info1) == table["step"], (set(info1) ^ table["step"])
+    assert set(info1["reward_terms"]) == {"alive", "dv", "deviation", "band", "outside", "exit"}
+
+
+def test_every_shipped_scenario_loads_by_name_in_gym_make():
+    import gymnasium as gym
+
+    from geosk_env.resources import scenario_file, scenario_names
+
+    names = scenario_names()
+    assert len(names) >= 9
+    for name in names:
+        cfg = GeoSKConfig.from_yaml(scenario_file(name))
+        env = gym.make("GeoSK-v0", scenario=name)
+        assert env.unwrapped.config == cfg, name
+        assert gym.make("GeoSK-v0", config=name).unwrapped.config == cfg, name
+        env.close()
+    vec = gym.make_vec("GeoSK-v0", num_envs=2, scenario=names[0])
+    assert vec.config == GeoSKConfig.from_yaml(scenario_file(names[0]))
+    with pytest.raises(ValueError, match="unknown scenario 'nope'; valid: "):
+        gym.make("GeoSK-v0", scenario="nope")
+    with pytest.raises(ValueError, match="config= or scenario=, not both"):
+        GeoSKEnv(config={}, scenario=names[0])
+
+
+def test_a_partial_spacecraft_mapping_is_refused_naming_the_missing_keys():
+    with pytest.raises(ValueError, match=r"spacecraft mapping is missing \['propellant_kg'\]"):
+        GeoSKConfig(spacecraft={"mass_kg": 3000.0, "area_m2": 60.0, "cr": 1.3, "thrust_n": 0.083, "isp_s": 1600.0})
+    from geosk_env.resources import scenario_names
+
+    for name in scenario_names():  # every shipped scenario: a preset or a complete mapping
+        import yaml
+
+        from geosk_env.resources import scenario_file
+
+        sc = yaml.safe_load(scenario_file(name).read_text()).get("spacecraft", "next-ets")
+        assert isinstance(sc, str) or set(sc) == {"mass_kg", "area_m2", "cr", "thrust_n", "isp_s", "propellant_kg"}
+
+
+def test_a_partial_spacecraft_override_merges_into_the_current_spacecraft():
+    from geosk_env.dynamics.propagator import SPACECRAFT_PRESETS
+
+    cfg = GeoSKConfig(spacecraft="eutelsat-115wb").with_overrides(spacecraft={"thrust_n": 0.1})
+    want = {**SPACECRAFT_PRESETS["eutelsat-115wb"].__dict__, "thrust_n": 0.1}
+    assert cfg.spacecraft_model.__dict__ == want and cfg.to_dict()["spacecraft"] == want  # recorded in full
+    env = GeoSKEnv(spacecraft={"propellant_kg": 10.0})
+    assert env.config.spacecraft_model.mass_kg == SPACECRAFT_PRESETS["next-ets"].mass_kg
