@@ -24,3 +24,15 @@ test:
     other suite.
   scenarios: [test-143e-2027, test-143e-2034, test-75e-2029, test-13e-2031-eutelsat, test-105w-2028-spt100,
               test-30w-2032-spt100]
+# Left out of a suite run's default policy set (`--policy` still runs them), with the reason, chosen on the train
+# scenario (the default one-year evaluation, docs/reports/year). Not a suite.
+left_out_by_default:
+  tpm-case2: "leaves the window on the train scenario (up to 138 violations, 0.163 deg; the 'b' variant holds it)"
+  tpm-case3: "leaves the window on the train scenario (up to 463 violations, 0.288 deg; the 'b' variant holds it)"
+  tpm-case2+nav: "leaves the window on the train scenario (up to 106 violations; tpm-case2b+nav holds it)"
+  tpm-case1b: >-
+    costlier on the train scenario than tpm-case1+nav at similar errors (116.2 vs 72.1 m/s/yr, 0.015 vs 0.021 deg);
+    tpm-case1, the method as published, stays
+  mpc-lat022: >-
+    a second MPC (the released PPO's latitude bound) would add ~4 min to the suite's ~20; its own test run:
+    evaluate.py --suite test --policy mpc-lat022 --out docs/reports/test-mpc-lat022

@@ -38,7 +38,7 @@ def _roundtrip(x):
 
 
 def _released_sha256() -> dict[str, dict[str, str]]:
-    from agents.benchmark.runner import agent_files_sha256, display_source
+    from agents.benchmark.jobs import agent_files_sha256, display_source
 
     return {display_source(str(p)): agent_files_sha256(p) for p in map(resolve_rl_path, released_agents())}
 
@@ -78,9 +78,17 @@ def test_test_suite_report_is_the_release_command_on_todays_files():
     assert all(not why for why in rec["not_run"].values()), rec["not_run"]
     for scn in suite.scenarios:
         check_evaluation_folder(TEST / scn.name, scn.evaluation_config(), scn.days, rec["policies"])
-    assert _json(TEST / "leaderboard.json") == _roundtrip(build_leaderboard(TEST))
-    for f in ("leaderboard.md", "leaderboard.csv", "leaderboard.png", "report.html", "report.md", "pareto.png"):
+    board = _json(TEST / "leaderboard.json")
+    assert board == _roundtrip(build_leaderboard(TEST))
+    assert board["benchmark_result"] is True and board["label"] == ""  # the protocol's run: no label
+    for f in ("leaderboard.json", "leaderboard.csv", "leaderboard.png", "report.html", "report.md", "pareto.png"):
         assert (TEST / f).is_file(), f
+    assert not (TEST / "leaderboard.md").exists()  # one suite page
+    # no run reads below its episode's bound: the bound bounds
+    for scn in suite.scenarios:
+        doc = _json(TEST / scn.name / "metrics.json")
+        bound = doc["ideal_dv"]["physical_limit"]["episode_bound_mps_per_year"]
+        assert min(r["dv_mps_per_year"] for r in doc["runs"]) >= bound, scn.name
 
 
 TEST_MPC_LAT = ROOT / "docs" / "reports" / "test-mpc-lat022"

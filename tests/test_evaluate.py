@@ -112,7 +112,7 @@ def test_cli_smoke_writes_metrics_json(tmp_path):
     md = (out / "report.md").read_text()
     assert "| tpm-case2 | 2 |" in md and "| lqr | 2 |" in md and "Ideal ΔV" in md
     assert "<table>" in (out / "report.html").read_text()
-    from agents.benchmark.report import PLOTS  # pareto first, then the board and the trace figures
+    from agents.benchmark.staging import PLOTS  # pareto first, then the board and the trace figures
 
     for name in PLOTS:
         png = out / f"{name}.png"

@@ -3,7 +3,6 @@ bad input of evaluate.py --suite / --scenario (agents/benchmark/suites.py, leade
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 import yaml
@@ -107,12 +106,12 @@ def test_every_policy_flies_the_scenario_or_is_refused_with_the_reason():
 
 # -- bad input ------------------------------------------------------------------------------------------------------
 def test_unknown_suite_and_scenario_name_the_valid_ones(capsys, tmp_path):
-    with pytest.raises(ValueError, match="unknown suite 'nope'; valid: train, validation, test"):
+    with pytest.raises(ValueError, match="unknown suite 'nope'; valid: train, validation, test \\(or a suite file"):
         load_suite("nope")
     with pytest.raises(ValueError, match=r"unknown scenario 'nope'; valid: .*test-143e-2027"):
         load_scenario("nope")
-    with pytest.raises(ValueError, match="unknown scenario"):
-        load_scenario("../ppo")
+    with pytest.raises(FileNotFoundError, match="scenario file not found: ../ppo"):
+        load_scenario("../ppo")  # a path: a user's scenario file, and there is none
     assert evaluate_main(["--suite", "nope", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "unknown suite 'nope'" in err and ", ".join(suite_names()) in err
@@ -196,14 +195,17 @@ def _doc(policies, ideal=50.0, limit=None, seeds=(0, 1)):
                          "max_abs_lat_err_deg": 0.05, "time_outside_window_frac": 0.01 * viol, "violations": viol})
     ideal_dv = {"total_mps_per_year": ideal}
     if limit:
-        ideal_dv["physical_limit_mps_per_year"] = limit
-    return {"scenario": {"seeds": list(seeds)}, "ideal_dv": ideal_dv, "runs": runs}
+        ideal_dv["physical_limit"] = {"total_mps_per_year": limit + 1.0, "episode_bound_mps_per_year": limit}
+    for r in runs:
+        r["days"] = 365.0
+    return {"scenario": {"seeds": list(seeds), "days": 365.0, "config": {"control_interval_s": 1800.0}},
+            "ideal_dv": ideal_dv, "runs": runs}
 
 
 def test_scenario_entries_and_suite_aggregate():
     e = {x["policy"]: x for x in lb.scenario_entries(_doc({"a": (60.0, 0), "b": (55.0, 1)}), {"agent": "it fixes x"})}
     assert e["a"]["dv_over_ideal"] == pytest.approx({"mean": 60.5 / 50, "min": 60 / 50, "max": 61 / 50})
-    assert e["a"]["max_window_err_deg"]["max"] == pytest.approx(0.05) and e["a"]["dv_over_limit"] is None
+    assert e["a"]["max_window_err_deg"]["max"] == pytest.approx(0.05) and e["a"]["dv_over_bound"] is None
     assert e["b"]["violations"] == {"total": 2, "max": 1}
     assert e["agent"]["n_runs"] == 0 and not e["agent"]["complete"]
     per = {"s1": lb.scenario_entries(_doc({"a": (60.0, 0), "b": (55.0, 0)})),
@@ -216,13 +218,30 @@ def test_scenario_entries_and_suite_aggregate():
     assert [x["policy"] for x in lb.rank(list(agg.values())) if x["rank"]] == ["a"]
 
 
-def test_physical_limit_shown_when_the_ideal_provides_it(tmp_path):
+def test_episode_bound_shown_when_the_ideal_provides_it(tmp_path):
+    """Runs are scored against the least their episode allows (the episode bound), not the steady-state limit."""
+    from agents.benchmark.tables import table_rows
+
     assert lb.physical_limit_mps_per_year({"total_mps_per_year": 1.0}) is None
     assert lb.physical_limit_mps_per_year({"physical_limit": {"total_mps_per_year": 7.0}}) == 7.0
+    assert lb.episode_bound_mps_per_year({"physical_limit": {"total_mps_per_year": 7.0}}) is None
+    assert lb.episode_bound_mps_per_year({"physical_limit": {"episode_bound_mps_per_year": 6.5}}) == 6.5
     e = lb.scenario_entries(_doc({"a": (60.0, 0)}, limit=55.0))[0]
-    assert e["dv_over_limit"]["min"] == pytest.approx(60 / 55)
-    assert "ΔV / physical limit" in lb.table_rows([{**e, "rank": 1, "status": "ranked"}], True)[0]
-    assert "ΔV / physical limit" not in lb.table_rows([{**e, "rank": 1, "status": "ranked"}], False)[0]
+    assert e["dv_over_bound"]["min"] == pytest.approx(60 / 55)  # the bound (55), not the limit (56)
+    assert "ΔV / episode bound" in table_rows([{**e, "rank": 1, "status": "ranked"}], True)[0]
+    assert "ΔV / episode bound" not in table_rows([{**e, "rank": 1, "status": "ranked"}], False)[0]
+
+
+def test_a_run_that_ended_early_is_never_ranked():
+    """Propellant spent at day 100 of 365: the entry is incomplete ("ended early"), ranked below every full run."""
+    doc = _doc({"short": (20.0, 0), "full": (60.0, 0)})
+    doc["runs"][0]["days"] = 100.0
+    e = {x["policy"]: x for x in lb.scenario_entries(doc)}
+    assert not e["short"]["complete"] and e["short"]["not_run"] == "ended early: seed 0 at day 100.0 of 365"
+    assert e["full"]["complete"]
+    board = lb.rank(list(e.values()))
+    assert [(x["policy"], x["rank"]) for x in board] == [("full", 1), ("short", None)]
+    assert board[1]["status"].startswith("ended early")
 
 
 def test_write_leaderboard_from_a_suite_folder(tmp_path):
@@ -234,26 +253,28 @@ def test_write_leaderboard_from_a_suite_folder(tmp_path):
                       ("s2", _doc({"a": (45.0, 0), "b": (41.0, 0)}, ideal=40.0))):
         (tmp_path / name).mkdir()
         (tmp_path / name / "metrics.json").write_text(json.dumps(doc))
-    paths = lb.write_leaderboard(tmp_path)
-    board = json.loads(paths["json"].read_text())
+    from agents.benchmark.pages import write_suite_page
+
+    paths = write_suite_page(tmp_path, scenarios=False)
+    board = json.loads(paths["leaderboard_json"].read_text())
     suite = {e["policy"]: e for e in board["suite_board"]}
     assert suite["a"]["rank"] == 1 and suite["b"]["rank"] is None and suite["agent"]["rank"] is None
     assert board["scenario_boards"]["s1"][0]["policy"] == "agent"  # ranked first where it ran
-    rows = paths["csv"].read_text().splitlines()
+    rows = paths["leaderboard_csv"].read_text().splitlines()
     assert rows[0].startswith("scope,rank,policy") and rows[1].startswith("suite,1,a,")
-    md = paths["md"].read_text()
+    md = paths["report_md"].read_text()
     assert "6 violations" in md and "it fixes station_lon_deg=143" in md
-    assert paths["png"].stat().st_size > 5000
+    assert paths["leaderboard_png"].stat().st_size > 5000
 
 
 def test_suite_run_end_to_end(tmp_path, monkeypatch):
     """Two scenarios, a few control steps, a baseline and a released agent, the agent refused on one scenario (as
     the registry refuses one trained with another control interval): the folders, the record, the board."""
-    import agents.benchmark.suites as suites
+    import agents.benchmark.api as api
 
-    real = suites.off_scenario
-    monkeypatch.setattr(suites, "off_scenario", lambda name, cfg: "refused for the test" if (
-        name == "ppo" and cfg.station_lon_deg == 75.0) else real(name, cfg))
+    real = api.off_scenario
+    monkeypatch.setattr(api, "off_scenario", lambda ref, cfg: "refused for the test" if (
+        ref.name == "ppo" and cfg.station_lon_deg == 75.0) else real(ref, cfg))
     out = tmp_path / "run"
     rc = evaluate_main(["--scenario", "test-143e-2034,test-75e-2029", "--days", "0.125", "--seeds", "0",
                         "--policy", "lqr,ppo", "--workers", "1", "--quiet", "--out", str(out)])
@@ -264,15 +285,17 @@ def test_suite_run_end_to_end(tmp_path, monkeypatch):
     m = json.loads((out / "test-143e-2034" / "metrics.json").read_text())
     assert m["scenario"]["epoch"] == "2034-03-21T12:00:00Z" and {r["policy"] for r in m["runs"]} == {"lqr", "ppo"}
     assert {r["policy"] for r in json.loads((out / "test-75e-2029" / "metrics.json").read_text())["runs"]} == {"lqr"}
-    for f in ("leaderboard.md", "leaderboard.json", "leaderboard.csv", "leaderboard.png", "pareto.png", "report.html",
+    for f in ("report.md", "leaderboard.json", "leaderboard.csv", "leaderboard.png", "pareto.png", "report.html",
               "test-143e-2034/report.html", "test-143e-2034/pareto.png"):
         assert (out / f).is_file(), f
+    assert not (out / "leaderboard.md").exists()
     board = json.loads((out / "leaderboard.json").read_text())
     assert {e["policy"]: e["complete"] for e in board["suite_board"]} == {"lqr": True, "ppo": False}
 
 
-def test_the_oracle_is_listed_as_a_bound_never_ranked():
-    from agents.benchmark.leaderboard import BOUNDS, rank
+def test_the_oracle_is_listed_as_a_reference_never_ranked():
+    """The oracle reads the true state but is no bound (the MPC spends less): listed last, named a reference."""
+    from agents.benchmark.leaderboard import REFERENCES, rank
 
     def entry(policy, ratio):
         return {"policy": policy, "complete": True, "violations": {"total": 0}, "dv_over_ideal": {"mean": ratio},
@@ -280,14 +303,18 @@ def test_the_oracle_is_listed_as_a_bound_never_ranked():
 
     out = rank([entry("mpc", 0.97), entry("oracle", 0.95), entry("ppo", 1.25)])
     assert [(e["policy"], e["rank"]) for e in out] == [("mpc", 1), ("ppo", 2), ("oracle", None)]
-    assert out[-1]["status"] == BOUNDS["oracle"]
+    assert out[-1]["status"] == REFERENCES["oracle"] and "not a bound" in out[-1]["status"]
 
 
 def test_suite_default_policy_set():
     """--suite without --policy: every default policy but the five left out (recorded with the reason)."""
-    from agents.benchmark.cli import SUITE_SKIPPED, default_policies, default_suite_policies, parse_args
+    from agents.benchmark.cli import default_policies, default_suite_policies, parse_args
+    from agents.benchmark.suites import left_out_by_default
 
-    assert set(SUITE_SKIPPED) <= set(default_policies())
+    skipped = left_out_by_default()  # data in configs/suites.yaml, with the reasons
+    assert len(skipped) == 5 and all(len(why) > 20 for why in skipped.values())
+    assert set(skipped) <= set(default_policies())
+    assert not set(skipped) & set(default_suite_policies())
     assert {"mpc", "oracle", "tpm-case1", "tpm-case2b+nav", "lqr"} <= set(default_suite_policies())
     a = parse_args(["--suite", "test"])
     assert a.policies == default_suite_policies() and not a.policy_given
@@ -326,20 +353,20 @@ def test_suite_failure_keeps_finished_scenarios_and_no_staging(tmp_path, monkeyp
     """An episode failing on the second scenario: exit 2, the first scenario's folder written and listed in
     suite.json's done, nothing of the second, no staging folder left behind; the leaderboard reads only what
     this run wrote (an older folder beside it is ignored)."""
-    import agents.benchmark.runner as runner
+    import agents.benchmark.api as api
 
     out = tmp_path / "run"
     stale = out / "test-75e-2029"
     stale.mkdir(parents=True)
     (stale / "metrics.json").write_text('{"stale": true}')
-    real = runner._job
+    real = api.run_job
 
     def job(name, seed, base_dict, trace_dir, verbose):
         if base_dict["station_lon_deg"] == 75.0:
             raise ValueError("boom on the second scenario")
         return real(name, seed, base_dict, trace_dir, verbose)
 
-    monkeypatch.setattr(runner, "_job", job)
+    monkeypatch.setattr(api, "run_job", job)
     rc = evaluate_main(["--scenario", "test-143e-2034,test-75e-2029", "--days", "0.125", "--seeds", "0",
                         "--policy", "lqr", "--workers", "1", "--quiet", "--out", str(out)])
     assert rc == 2
@@ -362,5 +389,7 @@ def test_leaderboard_lists_the_policies_left_out_of_the_default(tmp_path):
     rec = json.loads((out / "suite.json").read_text())
     rec["left_out_of_default"] = {"tpm-case3": "leaves the window"}
     (out / "suite.json").write_text(json.dumps(rec))
-    lb.write_leaderboard(out, plot=False)
-    assert "`tpm-case3`: leaves the window." in (out / "leaderboard.md").read_text()
+    from agents.benchmark.pages import write_suite_page
+
+    write_suite_page(out, scenarios=False, plot=False)
+    assert "`tpm-case3`: leaves the window." in (out / "report.md").read_text()

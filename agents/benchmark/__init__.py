@@ -1,7 +1,24 @@
-"""Evaluation of named policies on identical GeoSK-v0 scenarios, and its reports.
+"""The benchmark: any policy on the scenario suites, scored against the ideal ΔV and the episode bound.
 
-``registry.py`` the policy names (baselines, ``+nav``, trained and released agents); ``episodes.py`` one episode
-and its trace; ``metrics.py`` the per-episode metrics and their summary; ``runner.py`` every (policy, seed) pair in
-worker processes; ``report.py`` csv/md/html/plots; ``merge.py`` one folder from several; ``cli.py`` the
-``evaluate.py`` / ``geosk-evaluate`` command line.
+>>> from agents.benchmark import evaluate
+>>> result = evaluate("mypkg.policies:MyPolicy", suite="test", out="reports/mine")
+
+Layers, each importing only from those below it (``tests/test_imports.py`` fails on a circle):
+
+=============  ====================================================================================================
+entry points   ``cli`` (``evaluate.py``: parses arguments, calls the API), ``api`` (:func:`evaluate`, ``run_suite``,
+               ``merge``: runs and writes the folders)
+rendering      ``pages`` (a scenario's report, a suite's page), ``figures``, ``tables``, ``style`` (one look per
+               policy name): pure functions from the results files to files
+results        ``results`` (frozen dataclasses, to/from JSON), ``leaderboard`` (entries and the ranking rule),
+               ``protocol`` (what is a benchmark result, and the label of what is not)
+running        ``suites`` (scenario and suite files), ``runner`` (the pool), ``ray_backend``, ``jobs`` (one episode's
+               row), ``registry`` (built-in names), ``policyref`` (user policies), ``episodes``, ``metrics``,
+               ``staging`` (all-or-nothing folders)
+=============  ====================================================================================================
 """
+from .api import evaluate, merge
+from .policyref import PolicyRef, policy_ref
+from .results import BenchmarkResult
+
+__all__ = ["BenchmarkResult", "PolicyRef", "evaluate", "merge", "policy_ref"]

@@ -4,17 +4,26 @@
     python evaluate.py --smoke                       # 2 days, seed 0: tpm-case2, lqr, tpm-case2+nav, the released agents
     python evaluate.py --policy tpm-case2b,tpm-case2b+nav,lqr,lqr-raw,lqr+nav --days 365 --out reports/nav
     python evaluate.py --suite test --out reports/test  # every policy on every test scenario, and the leaderboard
+    python evaluate.py --suite test --policy mypkg.policies:MyPolicy --out reports/mine   # your own policy
+    python evaluate.py --merge docs/reports/test,reports/mine --out reports/with-mine    # beside ours
 
 Policies: ``tpm-case1``, ``tpm-case2``, ``tpm-case3``, ``tpm-case1b``, ``tpm-case2b``, ``tpm-case3b``, ``lqr``,
 ``lqr-raw`` (the LQR without its observer: the raw fix), ``lqr-ss``, ``none`` (no thrust); any of these with the
 suffix ``+nav`` behind the navigation filter of the RL agents (``tpm-case2b+nav``; ``lqr+nav`` = the filter in
 front of ``lqr-raw``; agents/policies/nav.py); or a trained agent (a ``train.py`` run folder, a model ``.zip``, or
-a released agent's name). Which wins: a name that looks like a path (it contains a ``/``, ends in ``.zip`` or
+a released agent's name); or your own policy, ``module:Class`` or ``path/to/file.py:Class`` (a class or function
+called with the scenario's GeoSKConfig, or a policy object; agents/benchmark/policyref.py — importing a module,
+like loading an agent zip, runs its code). Which wins: a name that looks like a path (it contains a ``/``, ends in ``.zip`` or
 starts with ``.``) is a run folder or model file on disk; any other name is a baseline, else a released agent
 (``agents/released/<name>/``) — a folder of that name in the working directory is never used: write ``./NAME``.
 Each name and each seed may be given once.
 
-Every policy runs the same scenario — the env config ``--config`` (default: GeoSK-v0's defaults, the seed-000 case
+``--suite NAME|FILE`` and ``--scenario NAME|FILE,...`` take the benchmark's own suites and scenarios by name or a
+user's files in the same formats (configs/suites.yaml, configs/scenarios/*.yaml). A run that is not a full suite
+run of the protocol (a shipped suite, each scenario's own length, seeds 0,1,2) is labelled "not a benchmark
+result" in every report (agents/benchmark/protocol.py).
+
+Without ``--suite`` / ``--scenario`` every policy runs the same scenario — the env config ``--config`` (default: GeoSK-v0's defaults, the seed-000 case
 at 143°E from 2024-03-21 12:00 UTC, full force model, GPS noise) for ``--days`` from ``--epoch``, without
 termination on a window exit — once per noise seed (the env seed: the same injection error and GPS noise for every
 policy). A trained agent flies it too (its navigation filter rebuilt for the scenario's station, spacecraft, window
@@ -38,10 +47,17 @@ import argparse
 import os
 import shlex
 import sys
-import time
 from pathlib import Path
 
+from geosk_env.config import GeoSKConfig
+from geosk_env.resources import resolve_config_path
+
+from .api import evaluate_scenario, merge, run_suite
+from .episodes import evaluation_config
+from .jobs import check_unique
+from .pages import write_report, write_suite_page
 from .registry import released_agents
+from .suites import left_out_by_default, load_suite, named_scenarios
 
 
 def _int_list(text: str) -> list[int]:
@@ -80,24 +96,11 @@ def default_policies() -> list[str]:
     return list(DEFAULT_BASELINES) + released_agents()
 
 
-# Left out of a suite run's default set (``--policy`` still runs them): on the train scenario, the default one-year
-# evaluation (docs/reports/year), the first three leave the window and the fourth costs far more than another; the
-# fifth is a yardstick run on its own (the suite's time).
-SUITE_SKIPPED = {
-    "tpm-case2": "leaves the window on the train scenario (up to 138 violations, 0.163 deg; the 'b' variant holds it)",
-    "tpm-case3": "leaves the window on the train scenario (up to 463 violations, 0.288 deg; the 'b' variant holds it)",
-    "tpm-case2+nav": "leaves the window on the train scenario (up to 106 violations; tpm-case2b+nav holds it)",
-    "tpm-case1b": "costlier on the train scenario than tpm-case1+nav at similar errors (116.2 vs 72.1 m/s/yr, "
-                  "0.015 vs 0.021 deg); tpm-case1, the method as published, stays",
-    "mpc-lat022": "a second MPC (the released PPO's latitude bound) would add ~4 min to the suite's ~20; its own "
-                  "test run: evaluate.py --suite test --policy mpc-lat022 --out docs/reports/test-mpc-lat022",
-}
-
-
 def default_suite_policies() -> list[str]:
-    """``evaluate.py --suite``'s default: :func:`default_policies` without :data:`SUITE_SKIPPED` (chosen on the train
-    scenario), so that the test suite runs in ~20 min on 2 cores (docs/benchmark.md "Cost")."""
-    return [p for p in default_policies() if p not in SUITE_SKIPPED]
+    """``evaluate.py --suite``'s default: :func:`default_policies` without those ``configs/suites.yaml`` leaves out by
+    default (chosen on the train scenario, with the reasons), so that the test suite runs in ~20 min on 2 cores."""
+    skip = left_out_by_default()
+    return [p for p in default_policies() if p not in skip]
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -106,9 +109,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--policy", default=None,
                    help="comma-separated policy names, e.g. tpm-case2b,tpm-case2b+nav,lqr-raw (NAME+nav: a baseline "
                         "behind the navigation filter; default: the baselines and the released agents, "
-                        f"{','.join(default_policies())}; with --suite/--scenario without "
-                        f"{', '.join(SUITE_SKIPPED)}). A name "
-                        "with a '/', ending in .zip or starting with '.' is a run folder or model file; any other "
+                        f"{','.join(default_policies())}; with --suite/--scenario without those "
+                        "configs/suites.yaml leaves out by default). A name "
+                        "with a '/', ending in .zip or starting with '.' is a run folder or model file; "
+                        "module:Class or path/to/file.py:Class is your own policy (its code runs); any other "
                         "name is a baseline, else a released agent (a folder of that name here is not used: "
                         "write ./NAME)")
     p.add_argument("--days", type=_positive, default=365.0, help="evaluation length [days] (default 365)")
@@ -130,14 +134,16 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--smoke", action="store_true",
                    help="quick check: 2 days, seed 0, tpm-case2, lqr and the released agents")
     p.add_argument("--merge", default=None, metavar="DIR1,DIR2,...",
-                   help="combine evaluation folders of the SAME scenario and seeds into --out (runs, traces, report)")
+                   help="combine evaluation folders of the SAME scenario and seeds, or suite folders of the same "
+                        "suite, seeds and lengths, into --out: every policy on one leaderboard")
     p.add_argument("--report", type=Path, metavar="DIR", default=None,
                    help="only (re)write the report of an existing evaluation folder DIR (metrics.json, traces/)")
-    p.add_argument("--suite", default=None, metavar="NAME",
-                   help="run every policy on every scenario of a suite (train, validation, test: configs/suites.yaml) "
-                        "into --out/<scenario>/, then the leaderboard (agents/benchmark/suites.py, docs/benchmark.md)")
-    p.add_argument("--scenario", default=None, metavar="NAME1,NAME2,...",
-                   help="as --suite, for named scenarios (configs/scenarios/<name>.yaml)")
+    p.add_argument("--suite", default=None, metavar="NAME|FILE",
+                   help="run every policy on every scenario of a suite (train, validation, test: configs/suites.yaml; "
+                        "or your suite file in that format, FILE[:NAME]) into --out/<scenario>/, then the "
+                        "leaderboard (docs/benchmark.md)")
+    p.add_argument("--scenario", default=None, metavar="NAME|FILE,...",
+                   help="as --suite, for scenarios by name (configs/scenarios/<name>.yaml) or scenario files")
     a = p.parse_args(argv)
     a.policy_given = a.policy is not None
     if a.smoke:
@@ -157,66 +163,90 @@ def parse_args(argv=None) -> argparse.Namespace:
     return a
 
 
+def _err(msg: str) -> int:
+    print(f"evaluate.py: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def suite_main(a: argparse.Namespace, argv: list[str] | None) -> int:
+    """``--suite NAME|FILE`` / ``--scenario A,B``: the scenarios fix the epoch, the config and the length (``--config``
+    and ``--epoch`` are refused); ``--days`` (or ``--smoke``) shortens every scenario, for a quick check only."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if a.suite and a.scenario:
+            raise ValueError("give --suite or --scenario, not both")
+        if a.backend != "process":
+            raise ValueError("--backend ray does not go with --suite/--scenario yet: a suite runs in local worker "
+                             "processes (--workers)")
+        if a.config or a.epoch:
+            raise ValueError("--config and --epoch do not go with --suite/--scenario: each scenario file fixes them")
+        if a.suite is not None and not a.suite.strip():
+            raise ValueError("--suite is empty")
+        suite = load_suite(a.suite) if a.suite else named_scenarios([s.strip() for s in a.scenario.split(",")
+                                                                      if s.strip()])
+        days = a.days if (a.smoke or any(x == "--days" or x.startswith("--days=") for x in args)) else None
+        cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in args)
+        return run_suite(suite, a.policies, a.seeds, a.out, workers=a.workers, traces=not a.no_traces,
+                         report=not a.no_report, quiet=a.quiet, command=cmd, days=days,
+                         left_out=None if a.policy_given or a.smoke else left_out_by_default())
+    except (ValueError, FileNotFoundError) as e:
+        return _err(str(e))
+
+
+def rewrite_report(folder: Path) -> int:
+    """``--report DIR``: rewrite the report of an evaluation folder, or of a suite folder (its page, leaderboard and
+    every scenario's report), from its files."""
+    try:
+        if (folder / "suite.json").exists():
+            write_suite_page(folder)
+            print(f"wrote {folder / 'report.md'} and {folder / 'leaderboard.json'}", file=sys.stderr)
+            return 0
+        if not (folder / "metrics.json").exists():
+            return _err(f"no metrics.json (nor suite.json) in {folder}")
+        write_report(folder, plots=(folder / "traces").is_dir())
+    except (ValueError, KeyError, OSError) as e:
+        return _err(f"cannot rewrite the report of {folder}: {type(e).__name__}: {e}")
+    print(f"wrote {folder / 'report.md'}", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
     if a.report is not None:
-        from .report import rewrite_report
-
         return rewrite_report(a.report)
     if a.merge is not None:
-        from .merge import merge_folders
-
-        return merge_folders([Path(x) for x in a.merge.split(",") if x], a.out)
+        try:
+            res = merge([Path(x) for x in a.merge.split(",") if x], a.out)
+        except (ValueError, FileNotFoundError, OSError) as e:
+            return _err(f"{e} (nothing written to {a.out} for the folder that failed)")
+        except KeyboardInterrupt:
+            print(f"evaluate.py: interrupted ({a.out} holds what was merged before)", file=sys.stderr)
+            return 130
+        print(f"wrote {a.out / 'report.md'}" + (f" — {res.label}" if res.label else ""), file=sys.stderr)
+        return 0
     if a.suite is not None or a.scenario is not None:
-        from .suites import suite_main
-
         return suite_main(a, argv)
-    from geosk_env.config import GeoSKConfig
-    from geosk_env.resources import resolve_config_path
-
-    from .episodes import evaluation_config
-    from .registry import resolve_policy
-    from .runner import DAY_S, check_unique, evaluate_policies, write_evaluation
-    from .staging import StagedOutput
-
     try:
         base = GeoSKConfig.from_yaml(resolve_config_path(a.config)) if a.config else GeoSKConfig()
         over = {"epoch": a.epoch} if a.epoch else {}
         scenario = evaluation_config(base, a.days, **over)
-        # every name resolves (and every agent accepts the scenario) before anything is created on disk
         check_unique(a.policies, a.seeds)
-        short = scenario.with_overrides(episode_days=scenario.control_interval_s / DAY_S * 2)
-        for name in a.policies:
-            resolve_policy(name, short)
     except (ValueError, FileNotFoundError) as e:
-        print(f"evaluate.py: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("evaluate.py: interrupted before the evaluation started; nothing written", file=sys.stderr)
-        return 130
+        return _err(str(e))
+    cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in (sys.argv[1:] if argv is None else argv))
     try:
-        with StagedOutput(a.out) as stage:
-            trace_dir = None
-            if not a.no_traces:
-                trace_dir = stage.path / "traces"
-                trace_dir.mkdir()
-            t0 = time.perf_counter()
-            rows = evaluate_policies(a.policies, a.seeds, scenario, workers=a.workers, trace_dir=trace_dir,
-                                     verbose=not a.quiet, precheck=False, backend=a.backend, address=a.address)
-            cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in (sys.argv[1:] if argv is None else argv))
-            doc = write_evaluation(stage.path, scenario, a.days, a.seeds, a.policies, rows, cmd,
-                                   time.perf_counter() - t0, report=not a.no_report, plots=not a.no_traces)
-            stage.commit()
-    except (ValueError, OSError) as e:
-        print(f"evaluate.py: error: {e} (nothing written: {a.out} is as it was)", file=sys.stderr)
-        return 2
+        doc = evaluate_scenario(a.policies, a.seeds, scenario, a.out, days=a.days, workers=a.workers,
+                                traces=not a.no_traces, report=not a.no_report, verbose=not a.quiet,
+                                backend=a.backend, address=a.address, command=cmd)
+    except (ValueError, FileNotFoundError, OSError) as e:
+        return _err(f"{e} (nothing written: {a.out} is as it was)")
     except KeyboardInterrupt:
         print(f"evaluate.py: interrupted: the worker processes were stopped, nothing written ({a.out} is as it "
               "was)", file=sys.stderr)
         return 130
     path = a.out / "metrics.json"
     if not a.quiet:
-        print(f"wrote {path}", file=sys.stderr)
+        print(f"wrote {path} — {doc['scenario']['label']}", file=sys.stderr)
         for s in doc["summary"]:
             dv = s["dv_mps_per_year"]
             print(f"{s['policy']:>12}: {dv['mean']:8.2f} m/s/yr [{dv['min']:.2f}, {dv['max']:.2f}]  max|lon| "

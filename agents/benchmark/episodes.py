@@ -20,6 +20,7 @@ from typing import Any, Callable
 import numpy as np
 
 from geosk_env.config import GeoSKConfig
+from geosk_env.env import GeoSKEnv
 
 from ..policies.base import Policy
 
@@ -69,8 +70,6 @@ def evaluation_config(base: GeoSKConfig | None = None, days: float = 365.0, **ov
 def run_episode(policy: Policy, env_config: GeoSKConfig, seed: int, name: str = "policy",
                 progress: Callable[[float], None] | None = None) -> EpisodeTrace:
     """Run ``policy`` for one episode of ``env_config`` from env seed ``seed``; ``progress(day)`` now and then."""
-    from geosk_env.env import GeoSKEnv
-
     env = GeoSKEnv(env_config)
     n = env_config.steps_per_episode
     cols = {k: np.zeros(n + 1) for k in ("t_s", "lon", "lat", "rad", "dv", "mass", "on")}
@@ -90,7 +89,8 @@ def run_episode(policy: Policy, env_config: GeoSKConfig, seed: int, name: str = 
 
     t0 = time.perf_counter()
     obs, info = env.reset(seed=int(seed))
-    policy.reset()
+    if callable(getattr(policy, "reset", None)):  # optional for a user's policy (agents.benchmark.policyref)
+        policy.reset()
     record(0, info)
     out[0] = _outside(env_config, info)
     k, start = 0, True
@@ -101,7 +101,11 @@ def run_episode(policy: Policy, env_config: GeoSKConfig, seed: int, name: str = 
         ta = time.perf_counter()
         if truth:
             policy.observe_truth(info)
-        action, _ = policy.predict(obs, episode_start=start, deterministic=True)
+        try:
+            action, _ = policy.predict(obs, episode_start=start, deterministic=True)
+        except Exception as exc:  # a user's policy: name it and the step, not a bare traceback from the worker
+            raise ValueError(f"policy {name!r} failed in predict() at step {k} (day "
+                             f"{k * env_config.control_interval_s / DAY_S:.2f}): {type(exc).__name__}: {exc}") from exc
         tb = time.perf_counter()
         start = False
         obs, _, terminated, truncated, info = env.step(action)

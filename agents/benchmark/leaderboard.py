@@ -1,31 +1,35 @@
-"""The leaderboard of a suite run: per scenario and over the suite, policies ranked by ΔV / ideal among those with
-zero violations.
+"""The leaderboard of a suite run (a pure computation from its files): per scenario and over the suite, policies
+ranked by ΔV / ideal among those that flew every run in full with zero violations.
 
 >>> board = build_leaderboard(Path("reports/test"))     # reads suite.json and <scenario>/metrics.json
->>> write_leaderboard(Path("reports/test"))             # leaderboard.md, .json, .csv, .png
+
+The files it is written to (``leaderboard.json``, ``.csv``, ``.png`` and the suite page): :mod:`agents.benchmark.pages`.
 
 Per (scenario, policy), over the noise seeds (mean, min, max): ``dv_over_ideal`` = the run's ΔV per year / the
-scenario's ideal ΔV per year (``geosk_env.dynamics.ideal_dv``: N–S + E–W); ``dv_over_limit`` the same over the
-physical limit when the ideal record provides one (:func:`physical_limit_mps_per_year`); ΔV per year; max |lon| and
-|lat| error and their max, the *window error* (deg); time outside the window; violations (total over the seeds and the
-most in one run).
+scenario's ideal ΔV per year (``geosk_env.dynamics.ideal_dv``: N–S + E–W, EME2000 equator); ``dv_over_bound`` the same
+over the *episode bound*, the least the episode allows (``physical_limit.episode_bound_mps_per_year``: the
+steady-state physical limit less the start offset and the error box a finite episode may leave unpaid; no run can
+read below 1×); ΔV per year; max |lon| and |lat| error and their max, the *window error* (deg); time outside the
+window; violations (total over the seeds and the most in one run). A run that ended before the span asked for
+(propellant spent, a window exit with ``terminate_on_exit``) makes its policy's entry incomplete ("ended early").
 
 Over the suite, per policy: every metric's mean = the mean over the scenarios of the per-scenario means, min/max over
 every (scenario, seed) run (time outside: mean over every run); violations: total over every run.
 
-**Ranking rule** (:func:`rank`): a policy is ranked only if it ran on every scenario of the scope with every seed
-and never left the window (zero violations in every run); ranked policies are ordered by mean ΔV / ideal (ties: the
+**Ranking rule** (:func:`rank`): a policy is ranked only if it ran on every scenario of the scope with every seed,
+each run over the whole span, and never left the window (zero violations in every run); ranked policies are ordered by mean ΔV / ideal (ties: the
 smaller max window error). The others follow, unranked: first those that were not run everywhere, then those with
-violations (fewest first), each with the reason. A policy with violations is therefore never ranked above one without,
-whatever its ΔV.
+violations (fewest first), each with the reason; the references (:data:`REFERENCES`) last. A policy with
+violations is therefore never ranked above one without, whatever its ΔV.
 """
 from __future__ import annotations
 
-import csv
 import json
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
+
+from .protocol import suite_label
 
 SUITE_SCOPE = "suite"
 
@@ -37,6 +41,15 @@ def ideal_mps_per_year(ideal: Mapping[str, Any] | None) -> float | None:
         return None
     v = ideal.get("total_mps_per_year")
     return float(v) if v is not None else None
+
+
+def episode_bound_mps_per_year(ideal: Mapping[str, Any] | None) -> float | None:
+    """The least this episode allows, per year (``physical_limit.episode_bound_mps_per_year``: the steady-state
+    limit less what a finite episode may leave unpaid, its start offset and the error box), None if absent or 0."""
+    sub = (ideal or {}).get("physical_limit")
+    if isinstance(sub, Mapping) and sub.get("episode_bound_mps_per_year"):
+        return float(sub["episode_bound_mps_per_year"])
+    return None
 
 
 def physical_limit_mps_per_year(ideal: Mapping[str, Any] | None) -> float | None:
@@ -66,8 +79,10 @@ def scenario_entries(doc: Mapping[str, Any], not_run: Mapping[str, str] | None =
     """One entry per policy of a scenario's ``metrics.json`` document (module docstring), plus one per policy of
     ``not_run`` (name → reason). ``seeds``: the seeds every policy must have (default: the document's)."""
     ideal = ideal_mps_per_year(doc.get("ideal_dv"))
-    limit = physical_limit_mps_per_year(doc.get("ideal_dv"))
+    bound = episode_bound_mps_per_year(doc.get("ideal_dv"))
     want = sorted(set(seeds if seeds is not None else doc.get("scenario", {}).get("seeds", [])))
+    asked_days = doc.get("scenario", {}).get("days")
+    dt_days = float(doc.get("scenario", {}).get("config", {}).get("control_interval_s", 0.0)) / 86400.0
     out = []
     for pol in dict.fromkeys(r["policy"] for r in doc["runs"]):
         rs = [r for r in doc["runs"] if r["policy"] == pol]
@@ -77,7 +92,7 @@ def scenario_entries(doc: Mapping[str, Any], not_run: Mapping[str, str] | None =
             "policy": pol, "seeds": sorted(int(r["seed"]) for r in rs), "n_runs": len(rs),
             "dv_mps_per_year": _stats(dv),
             "dv_over_ideal": _stats([d / ideal for d in dv]) if ideal else None,
-            "dv_over_limit": _stats([d / limit for d in dv]) if limit else None,
+            "dv_over_bound": _stats([d / bound for d in dv]) if bound else None,
             "max_abs_lon_err_deg": _stats([r["max_abs_lon_err_deg"] for r in rs]),
             "max_abs_lat_err_deg": _stats([r["max_abs_lat_err_deg"] for r in rs]),
             "max_window_err_deg": _stats(win),
@@ -87,9 +102,16 @@ def scenario_entries(doc: Mapping[str, Any], not_run: Mapping[str, str] | None =
             "not_run": None,
         }
         missing = sorted(set(want) - set(e["seeds"]))
-        e["complete"] = not missing
+        # a run that ended before the span asked for (propellant spent, a window exit with terminate_on_exit):
+        # its ΔV per year is not comparable with a full run's
+        short = sorted((int(r["seed"]), float(r["days"])) for r in rs
+                       if asked_days is not None and float(r["days"]) < float(asked_days) - dt_days - 1e-9)
+        e["complete"] = not missing and not short
         if missing:
             e["not_run"] = f"seeds {missing} missing"
+        elif short:
+            e["not_run"] = "ended early: " + ", ".join(f"seed {k} at day {d:.1f} of {float(asked_days):g}"
+                                                       for k, d in short)
         out.append(e)
     for pol, why in (not_run or {}).items():
         out.append({"policy": pol, "seeds": [], "n_runs": 0, "complete": False, "not_run": why,
@@ -112,7 +134,7 @@ def aggregate(per_scenario: Mapping[str, list[dict[str, Any]]], policies: Sequen
                              "violations": {"total": sum(x["violations"]["total"] for x in ran.values()),
                                             "max": max((x["violations"]["max"] for x in ran.values()), default=0)}}
         if ran:
-            for key in ("dv_over_ideal", "dv_over_limit", "dv_mps_per_year"):
+            for key in ("dv_over_ideal", "dv_over_bound", "dv_mps_per_year"):
                 parts = [x[key] for x in ran.values()]
                 e[key] = None if any(p is None for p in parts) else {
                     "mean": sum(p["mean"] for p in parts) / len(parts),
@@ -129,8 +151,10 @@ def aggregate(per_scenario: Mapping[str, list[dict[str, Any]]], policies: Sequen
     return out
 
 
-# Policies that bound the others rather than compete: listed, never ranked.
-BOUNDS = {"oracle": "bound: reads the true state (not ranked)"}
+# Policies that are references rather than competitors: listed last, never ranked. The oracle reads the true state,
+# but it is a two-arcs-a-day heuristic, not the best controller given the truth: the MPC behind the navigation
+# filter spends less, so it is no bound and is not called one.
+REFERENCES = {"oracle": "reference: reads the true state (not a bound; not ranked)"}
 
 
 def rank(entries: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -139,8 +163,8 @@ def rank(entries: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         r = e.get("dv_over_ideal") or {}
         return (r.get("mean", math.inf), (e.get("max_window_err_deg") or {}).get("max", math.inf), e["policy"])
 
-    bounds = [e for e in entries if e["policy"] in BOUNDS]
-    entries = [e for e in entries if e["policy"] not in BOUNDS]
+    refs = [e for e in entries if e["policy"] in REFERENCES]
+    entries = [e for e in entries if e["policy"] not in REFERENCES]
     ok = [e for e in entries if e.get("complete") and e["violations"]["total"] == 0 and e.get("dv_over_ideal")]
     ok_ids = {id(e) for e in ok}
     not_run = [e for e in entries if id(e) not in ok_ids and not e.get("complete")]
@@ -153,8 +177,8 @@ def rank(entries: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         out.append({**e, "rank": None, "status": why})
     for e in sorted(not_run, key=lambda e: e["policy"]):
         out.append({**e, "rank": None, "status": e.get("not_run") or "incomplete"})
-    for e in sorted(bounds, key=key_ranked):  # listed last: a bound, not a competitor
-        out.append({**e, "rank": None, "status": BOUNDS[e["policy"]]})
+    for e in sorted(refs, key=key_ranked):  # listed last: a reference, not a competitor
+        out.append({**e, "rank": None, "status": REFERENCES[e["policy"]]})
     return out
 
 
@@ -181,119 +205,19 @@ def build_leaderboard(folder: Path) -> dict[str, Any]:
         ideal = doc.get("ideal_dv")
         scen_info.append({**s, "ideal_mps_per_year": ideal_mps_per_year(ideal),
                           "physical_limit_mps_per_year": physical_limit_mps_per_year(ideal),
+                          "episode_bound_mps_per_year": episode_bound_mps_per_year(ideal),
                           "ideal_dv": ideal})
     policies = list(dict.fromkeys(list(rec["policies"]) + [e["policy"] for es in per.values() for e in es]))
     finished = {s["name"]: per[s["name"]] for s in scen_info if s["name"] in done}
-    has_limit = all(s["physical_limit_mps_per_year"] is not None and s["ideal_mps_per_year"] for s in scen_info)
-    ratio = (sum(s["physical_limit_mps_per_year"] / s["ideal_mps_per_year"] for s in scen_info) / len(scen_info)
+    has_limit = all(s["episode_bound_mps_per_year"] is not None and s["ideal_mps_per_year"] for s in scen_info)
+    ratio = (sum(s["episode_bound_mps_per_year"] / s["ideal_mps_per_year"] for s in scen_info) / len(scen_info)
              if has_limit and scen_info else None)
     missing = [s["name"] for s in scen_info if s["name"] not in done]
+    is_benchmark, label = suite_label(rec)
     return {"suite": rec["suite"], "description": rec.get("description", ""), "seeds": rec["seeds"],
-            "partial": missing,
+            "benchmark_result": is_benchmark, "label": label, "partial": missing,
             "command": rec.get("command", ""), "policies": policies, "scenarios": scen_info,
             "has_limit": has_limit, "limit_ratio": ratio, "left_out_of_default": rec.get("left_out_of_default", {}),
             # an interrupted run: the suite-wide board over the scenarios that finished ("partial" lists the rest)
             "suite_board": rank(aggregate(finished or per, policies)),
             "scenario_boards": {name: rank(ents) for name, ents in per.items()}}
-
-
-def _f(s: Mapping[str, float] | None, digits: int, k: float = 1.0, spread: bool = True) -> str:
-    if not s:
-        return "–"
-    if not spread or abs(s["max"] - s["min"]) * k < 0.5 * 10 ** -digits:
-        return f"{s['mean'] * k:.{digits}f}"
-    return f"{s['mean'] * k:.{digits}f} [{s['min'] * k:.{digits}f}, {s['max'] * k:.{digits}f}]"
-
-
-def table_rows(board: Sequence[dict[str, Any]], has_limit: bool) -> list[list[str]]:
-    """Header + rows of one ranked board (mean [min, max] over seeds, or over scenarios × seeds for the suite)."""
-    head = ["rank", "policy", "ΔV / ideal"] + (["ΔV / physical limit"] if has_limit else []) + \
-        ["ΔV (m/s/yr)", "max lon error (°)", "max lat error (°)", "time outside (%)", "violations", "status"]
-    rows = [head]
-    for e in board:
-        if not e.get("n_runs"):
-            rows.append(["–", e["policy"]] + ["–"] * (len(head) - 3) + [e["status"]])
-            continue
-        r = [str(e["rank"]) if e["rank"] else "–", e["policy"], _f(e.get("dv_over_ideal"), 2)]
-        if has_limit:
-            r.append(_f(e.get("dv_over_limit"), 2))
-        r += [_f(e["dv_mps_per_year"], 1), _f(e["max_abs_lon_err_deg"], 3), _f(e["max_abs_lat_err_deg"], 3),
-              _f(e["time_outside_window_frac"], 2, 100.0), str(e["violations"]["total"]),
-              "" if e["status"] == "ranked" else e["status"]]
-        rows.append(r)
-    return rows
-
-
-def md_table(rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows[1:]])
-
-
-CSV_FIELDS = ("scope", "rank", "policy", "status", "n_runs", "seeds",
-              "dv_over_ideal_mean", "dv_over_ideal_min", "dv_over_ideal_max",
-              "dv_over_limit_mean", "dv_over_limit_min", "dv_over_limit_max",
-              "dv_mps_per_year_mean", "dv_mps_per_year_min", "dv_mps_per_year_max",
-              "max_abs_lon_err_deg_max", "max_abs_lat_err_deg_max", "max_window_err_deg_min", "max_window_err_deg_max",
-              "time_outside_window_frac_mean", "time_outside_window_frac_max", "violations_total", "violations_max")
-
-
-def _csv_row(scope: str, e: Mapping[str, Any]) -> dict[str, Any]:
-    row: dict[str, Any] = {"scope": scope, "rank": e.get("rank") or "", "policy": e["policy"], "status": e["status"],
-                           "n_runs": e.get("n_runs", 0), "seeds": " ".join(map(str, e.get("seeds", [])))}
-    for f in CSV_FIELDS:
-        if f in row:
-            continue
-        base, _, stat = f.rpartition("_")
-        if base == "violations":
-            row[f] = e["violations"][stat]
-        else:
-            v = e.get(base)
-            row[f] = "" if not v else v[stat]
-    return row
-
-
-def write_leaderboard(folder: Path, plot: bool = True) -> dict[str, Path]:
-    """Write ``leaderboard.json``, ``.csv``, ``.md`` (and ``.png``) into the suite folder; returns the paths."""
-    folder = Path(folder)
-    board = build_leaderboard(folder)
-    (folder / "leaderboard.json").write_text(json.dumps(board, indent=1) + "\n")
-    with open(folder / "leaderboard.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(CSV_FIELDS))
-        w.writeheader()
-        for e in board["suite_board"]:
-            w.writerow(_csv_row(SUITE_SCOPE, e))
-        for name, b in board["scenario_boards"].items():
-            for e in b:
-                w.writerow(_csv_row(name, e))
-    lines = [f"# Leaderboard: suite `{board['suite']}`", "", board["description"], "",
-             f"Seeds {', '.join(map(str, board['seeds']))}; " + (f"command: `{board['command']}`" if board["command"]
-                                                                  else ""), "",
-             "Ranking: among the policies that ran on every scenario with every seed and never left the window "
-             "(zero violations), by mean ΔV / ideal; the others follow unranked with the reason "
-             "(docs/benchmark.md).", "",
-             *([("Left out of the suite's default policy set (run them with `--policy`): "
-                 + "; ".join(f"`{k}`: {v}" for k, v in board["left_out_of_default"].items()) + "."), ""]
-               if board.get("left_out_of_default") else []),
-             *([f"**Partial run**: no results for {', '.join(board['partial'])}; the suite-wide board covers the "
-                f"other scenarios only.", ""] if board["partial"] else []),
-             "## Over the suite", "",
-             "Mean over the scenarios [min, max over every scenario and seed]; violations: total over every run.", "",
-             md_table(table_rows(board["suite_board"], board["has_limit"])), ""]
-    if plot:
-        from .report import leaderboard_figure
-
-        leaderboard_figure(board, folder / "leaderboard.png")
-        lines += ["![leaderboard](leaderboard.png)", ""]
-    for s in board["scenarios"]:
-        ideal = s["ideal_mps_per_year"]
-        lim = s["physical_limit_mps_per_year"]
-        sentence = s["summary"] + "."
-        if ideal:
-            sentence += f" Ideal ΔV {ideal:.2f} m/s/yr" + (f", physical limit {lim:.2f} m/s/yr." if lim else ".")
-        lines += [f"## [{s['name']}]({s['name']}/report.md)", "", sentence, "", "Mean [min, max] over the seeds.", "",
-                  md_table(table_rows(board["scenario_boards"][s["name"]], board["has_limit"])), ""]
-    (folder / "leaderboard.md").write_text("\n".join(lines))
-    out = {k: folder / f"leaderboard.{k}" for k in ("json", "csv", "md")}
-    if plot:
-        out["png"] = folder / "leaderboard.png"
-    return out

@@ -1,7 +1,7 @@
 """The Ray backend of ``evaluate.py --backend ray [--address ...]``: the (policy, seed) jobs as Ray tasks.
 
 The contract is that of the local process pool in :mod:`agents.benchmark.runner`: the same job function
-(``runner._job``: one episode on the same scenario, the same env seed), so the same metrics rows; only where the
+(:func:`agents.benchmark.jobs.run_job`: one episode on the same scenario, the same env seed), so the same metrics rows; only where the
 episodes run differs. Each task reserves one CPU and runs single-threaded (``OMP_NUM_THREADS=1``, as the pool's
 worker initializer: the env is sequential and several multi-threaded torch processes oversubscribe the cores).
 
@@ -11,19 +11,22 @@ storage the nodes share if traces are written (each task writes its own trace fi
 """
 from __future__ import annotations
 
+import os
+import sys
 from typing import Any, Iterator
 
-from .runner import _job
+from ..rl.tune import check_address
+from .jobs import run_job
+from .policyref import PolicyRef
 
 
-def run_jobs_ray(jobs: list[tuple[str, int]], base_dict: dict[str, Any], trace_dir: str | None, verbose: bool,
-                 workers: int = 1, address: str | None = None) -> Iterator[tuple[tuple[str, int], dict[str, Any]]]:
+def run_jobs_ray(jobs: list[tuple[PolicyRef, int]], base_dict: dict[str, Any], trace_dir: str | None, verbose: bool,
+                 workers: int = 1, address: str | None = None
+                 ) -> Iterator[tuple[tuple[PolicyRef, int], dict[str, Any]]]:
     """Yield ``((policy, seed), row)`` as the jobs finish on Ray (any order; the caller orders them).
 
     ConnectionError (naming the address) if ``address`` does not answer; a job's exception is re-raised here."""
-    import ray
-
-    from ..rl.tune import check_address
+    import ray  # the ray extra: only when this backend is asked for
 
     if not ray.is_initialized():
         check_address(address)
@@ -42,14 +45,11 @@ def run_jobs_ray(jobs: list[tuple[str, int]], base_dict: dict[str, Any], trace_d
             yield key, ray.get(ref)
 
 
-def _single_threaded_job(name: str, seed: int, base_dict: dict[str, Any], trace_dir: str | None,
+def _single_threaded_job(ref: PolicyRef, seed: int, base_dict: dict[str, Any], trace_dir: str | None,
                          verbose: bool) -> dict[str, Any]:
-    import os
-    import sys
-
     # as runner._worker_init, without its SIGINT handler (Ray stops its own workers on Ctrl-C)
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-    return _job(name, seed, base_dict, trace_dir, verbose)
+    return run_job(ref, seed, base_dict, trace_dir, verbose)

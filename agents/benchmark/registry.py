@@ -49,6 +49,7 @@ refused (ValueError naming the key and both values). :func:`resolve_policy` retu
 """
 from __future__ import annotations
 
+import inspect
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,7 +59,14 @@ from geosk_env.config import GeoSKConfig
 from geosk_env.resources import packaged_config
 
 from ..policies.base import Policy
+from ..policies.lqr import LQRConfig, LQRPolicy
+from ..policies.mpc import MPCPolicy
+from ..policies.nav import NavFilteredPolicy
+from ..policies.oracle import OraclePolicy
+from ..policies.tpm import TargetPointPolicy
 from ..policies.zero import ZeroPolicy
+from .policyref import (PolicyRef, call_factory, check_is_policy, declared_policy_env, file_sha256,
+                        import_target)
 
 RELEASED = Path(__file__).resolve().parents[1] / "released"  # agents/released/, shipped in the wheel (package data)
 
@@ -81,8 +89,6 @@ class BaselineSpec:
 
 def _tpm(case: int, variant: str = "") -> BaselineSpec:
     def build(cfg: GeoSKConfig) -> Policy:
-        from ..policies.tpm import TargetPointPolicy
-
         return TargetPointPolicy(cfg, packaged_config(f"tpm_case{case}{variant}.yaml"))
 
     extra = ", planning every 0.10 d" if variant == "b" else ""
@@ -91,8 +97,6 @@ def _tpm(case: int, variant: str = "") -> BaselineSpec:
 
 def _lqr_builder(model: str, observer: bool) -> Callable[[GeoSKConfig], Policy]:
     def build(cfg: GeoSKConfig) -> Policy:
-        from ..policies.lqr import LQRConfig, LQRPolicy
-
         lqr_cfg = LQRConfig.from_yaml(packaged_config("lqr.yaml"))
         if model != lqr_cfg.model or observer != lqr_cfg.observer:
             lqr_cfg = LQRConfig.from_dict({**lqr_cfg.to_dict(), "model": model, "observer": observer})
@@ -112,14 +116,9 @@ def _lqr(model: str, observer: bool = True) -> BaselineSpec:
 def _mpc(config: str = "mpc.yaml", what: str = "") -> BaselineSpec:
     """``mpc``: the receding-horizon convex MPC (agents/policies/mpc.py) behind the navigation filter."""
     def build(cfg: GeoSKConfig) -> Policy:
-        from ..policies.mpc import MPCPolicy
-        from ..policies.nav import NavFilteredPolicy
-
         return NavFilteredPolicy(MPCPolicy(cfg, packaged_config(config)), cfg)
 
     def raw(cfg: GeoSKConfig) -> Policy:  # behind '+nav' the filter comes from the suffix
-        from ..policies.mpc import MPCPolicy
-
         return MPCPolicy(cfg, packaged_config(config))
 
     return BaselineSpec("receding-horizon minimum-fuel MPC (SOCP, Clarabel) behind the navigation filter" + what,
@@ -127,8 +126,6 @@ def _mpc(config: str = "mpc.yaml", what: str = "") -> BaselineSpec:
 
 
 def _oracle(cfg: GeoSKConfig) -> Policy:
-    from ..policies.oracle import OraclePolicy
-
     return OraclePolicy(cfg, packaged_config("oracle.yaml"))
 
 
@@ -215,7 +212,8 @@ class ResolvedPolicy:
     policy: Policy
     env_config: GeoSKConfig
     policy_env: dict[str, Any] = field(default_factory=dict)  # the POLICY_ENV_KEYS the policy imposes
-    source: str = "baseline"  # "baseline", or the path of the trained agent's run folder / model file
+    source: str = "baseline"  # "baseline", the trained agent's run folder / model file, or the user policy's
+    sha256: dict[str, str] = field(default_factory=dict)  # a user policy's source file (an agent's: jobs.py)
 
 
 def with_policy_env(scenario: GeoSKConfig, policy_env: dict[str, Any], name: str) -> GeoSKConfig:
@@ -237,39 +235,70 @@ def check_flies_scenario(name: str, scenario: GeoSKConfig, flown: GeoSKConfig) -
                                      for k in differ))
 
 
-def resolve_policy(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
-    """The policy called ``name`` on ``scenario`` (naming rule: module docstring; errors name the bad value).
+def resolve_policy(policy: "str | PolicyRef", scenario: GeoSKConfig) -> ResolvedPolicy:
+    """The policy ``policy`` (a name, or a :class:`~agents.benchmark.policyref.PolicyRef`) on ``scenario`` (naming
+    rule: module docstring; user policies: :mod:`agents.benchmark.policyref`; errors name the bad value).
 
     Every policy flies ``scenario`` with at most its own :data:`POLICY_ENV_KEYS` on top; a trained agent is rebuilt
     for the scenario (its navigation filter and scalings from the scenario's station, spacecraft, window and noise)
     and refused if the scenario changes what its actions or observations mean (control interval, layout).
     """
+    if isinstance(policy, PolicyRef) and policy.kind != "name":
+        out = _resolve_user(policy, scenario)
+    else:
+        target = policy.target if isinstance(policy, PolicyRef) else policy
+        label = policy.name if isinstance(policy, PolicyRef) else policy
+        out = _resolve_named(target, scenario)
+        out.name = label
+    check_flies_scenario(out.name, scenario, out.env_config)
+    return out
+
+
+def _resolve_user(ref: PolicyRef, scenario: GeoSKConfig) -> ResolvedPolicy:
+    """A ``module:Name`` / ``file.py:Name`` / object policy on ``scenario``."""
+    sha: dict[str, str] = {}
+    if ref.kind == "import":
+        obj, path = import_target(ref.target)
+        sha = file_sha256(path)
+    else:
+        obj = ref.target
+    env = declared_policy_env(obj, ref.name)
+    cfg = with_policy_env(scenario, env, ref.name)
+    is_instance = hasattr(obj, "predict") and not inspect.isclass(obj)
+    if not is_instance and not callable(obj):
+        check_is_policy(obj, ref.name, ref.source)  # raises: neither a policy nor a factory
+    policy = obj if is_instance else call_factory(obj, cfg, ref.name)
+    check_is_policy(policy, ref.name, ref.source)
+    if not env:  # a factory's product may declare it instead
+        env = declared_policy_env(policy, ref.name)
+        cfg = with_policy_env(scenario, env, ref.name)
+    return ResolvedPolicy(ref.name, policy, cfg, env, ref.source, sha)
+
+
+def _resolve_named(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
     if not isinstance(name, str) or not name:
         raise ValueError(f"a policy name must be a non-empty string, got {name!r}")
     path = resolve_rl_path(name)
     if path is None and name in BASELINES:
         spec = BASELINES[name]
         cfg = with_policy_env(scenario, spec.env_overrides, name)
-        out = ResolvedPolicy(name, spec.build(cfg), cfg, dict(spec.env_overrides))
-    elif path is None and nav_baseline(name) is not None:
-        from ..policies.nav import NavFilteredPolicy
-
+        return ResolvedPolicy(name, spec.build(cfg), cfg, dict(spec.env_overrides))
+    if path is None and nav_baseline(name) is not None:
         spec = BASELINES[nav_baseline(name)]
         cfg = with_policy_env(scenario, spec.env_overrides, name)
-        out = ResolvedPolicy(name, NavFilteredPolicy((spec.nav_build or spec.build)(cfg), cfg), cfg,
-                             dict(spec.env_overrides))
-    elif path is None:
+        return ResolvedPolicy(name, NavFilteredPolicy((spec.nav_build or spec.build)(cfg), cfg), cfg,
+                              dict(spec.env_overrides))
+    if path is None:
         released = released_agents()
         raise ValueError(f"unknown policy {name!r}: not a baseline ({', '.join(BASELINES)}; each also "
                          f"with '{NAV_SUFFIX}'), not a released agent ({', '.join(released) or 'none'}); a run "
-                         f"folder or model file must be written as a path (e.g. ./{name}, runs/{name})")
-    else:
-        from ..rl.policy import load_rl_policy
+                         f"folder or model file must be written as a path (e.g. ./{name}, runs/{name}); your own "
+                         "policy as 'module:Class' or 'path/to/file.py:Class'")
+    from ..rl.policy import load_rl_policy  # torch and SB3: only when an agent is asked for
 
-        policy = load_rl_policy(path, scenario=scenario)
-        out = ResolvedPolicy(name, policy, policy.env_config, dict(policy.policy_env), str(path))
-        with_policy_env(scenario, out.policy_env, name)  # refuses a key outside POLICY_ENV_KEYS
-    check_flies_scenario(name, scenario, out.env_config)
+    policy = load_rl_policy(path, scenario=scenario)
+    out = ResolvedPolicy(name, policy, policy.env_config, dict(policy.policy_env), str(path))
+    with_policy_env(scenario, out.policy_env, name)  # refuses a key outside POLICY_ENV_KEYS
     return out
 
 

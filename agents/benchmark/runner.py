@@ -1,17 +1,11 @@
-"""Evaluate named policies on identical scenarios: one episode per (policy, noise seed), in worker processes.
+"""Run evaluation jobs: one episode per (policy, noise seed), in worker processes (or Ray), rows in order.
 
 >>> rows = evaluate_policies(["tpm-case2", "lqr"], [0, 1, 2], evaluation_config(days=365), workers=2)
 
-Names: :mod:`agents.benchmark.registry`; the episode: :mod:`agents.benchmark.episodes`; the rows:
-:func:`agents.benchmark.metrics.episode_metrics`, plus what was flown: ``env_config`` (the full env config of the
-run: the scenario with the policy's ``policy_env`` on top), ``policy_env`` (the action settings the policy imposes,
-:data:`agents.benchmark.registry.POLICY_ENV_KEYS`), ``policy_source`` (``baseline`` or the agent's path; a
-released agent's relative to the package: ``agents/released/ppo``) and, for an agent, ``policy_sha256`` (of its
-model, normalizer and config files).
-
-Every name is resolved, and every (policy, seed) pair checked unique, before anything runs. Ctrl-C
-(KeyboardInterrupt) in the parent stops at once: the worker processes ignore SIGINT and are terminated, the queued
-jobs never start, and the KeyboardInterrupt propagates (``evaluate.py`` exits 130).
+The job and its row: :mod:`agents.benchmark.jobs`; the policies: :mod:`agents.benchmark.registry` and
+:mod:`agents.benchmark.policyref`. Every policy is resolved, and every (policy, seed) pair checked unique, before
+anything runs. Ctrl-C (KeyboardInterrupt) in the parent stops at once: the worker processes ignore SIGINT and are
+terminated, the queued jobs never start, and the KeyboardInterrupt propagates (``evaluate.py`` exits 130).
 """
 from __future__ import annotations
 
@@ -24,78 +18,10 @@ from typing import Any, Sequence
 
 from geosk_env.config import GeoSKConfig
 
-from .episodes import DAY_S, run_episode
-from .metrics import episode_metrics
-
-
-def trace_file_name(name: str, seed: int) -> str:
-    """The trace file of a (policy, seed) run in ``traces/`` (path separators of a path-like name become ``_``)."""
-    safe = name.replace("/", "_").replace("\\", "_")
-    return f"{safe}_seed{seed}.npz"
-
-
-def check_unique(names: Sequence[str], seeds: Sequence[int]) -> None:
-    """ValueError naming the duplicates: a policy or a seed given twice, or two names sharing a trace file."""
-    dup_names = sorted({n for n in names if list(names).count(n) > 1})
-    if dup_names:
-        raise ValueError(f"policy name(s) given more than once: {dup_names} (each policy runs once per seed)")
-    dup_seeds = sorted({int(s) for s in seeds if [int(x) for x in seeds].count(int(s)) > 1})
-    if dup_seeds:
-        raise ValueError(f"seed(s) given more than once: {dup_seeds}")
-    files: dict[str, str] = {}
-    for n in names:
-        f = trace_file_name(n, 0)
-        if f in files:
-            raise ValueError(f"policy names {files[f]!r} and {n!r} would write the same trace file; rename one")
-        files[f] = n
-
-
-# -- jobs (one per policy and seed), run in worker processes --------------------------------------------------
-def _job(name: str, seed: int, base_dict: dict[str, Any], trace_dir: str | None, verbose: bool) -> dict[str, Any]:
-    from .registry import resolve_policy
-
-    base = GeoSKConfig.from_dict(base_dict)
-    r = resolve_policy(name, base)
-    cfg = r.env_config
-
-    def progress(day: float) -> None:
-        if verbose:
-            print(f"  [{name} seed {seed}] day {day:.0f}/{cfg.episode_days:.0f}", file=sys.stderr, flush=True)
-
-    trace = run_episode(r.policy, cfg, seed, name=name, progress=progress)
-    row = episode_metrics(trace)
-    row["env_config"] = cfg.to_dict()
-    row["policy_env"] = dict(r.policy_env)
-    row["policy_source"] = display_source(r.source)
-    if r.source != "baseline":  # which weights flew: a committed report can be checked against the released files
-        row["policy_sha256"] = agent_files_sha256(r.source)
-    if trace_dir is not None:
-        trace.save(Path(trace_dir) / trace_file_name(name, seed))
-    return row
-
-
-def display_source(source: str) -> str:
-    """``source`` as a report records it: a path inside the installed package relative to its root (so that a
-    committed report names ``agents/released/ppo``, not the machine's checkout), any other path as given."""
-    if source == "baseline":
-        return source
-    root = Path(__file__).resolve().parents[2]  # the folder holding the ``agents`` package
-    try:
-        return Path(source).resolve().relative_to(root).as_posix()
-    except ValueError:
-        return source
-
-
-def agent_files_sha256(source: str | Path) -> dict[str, str]:
-    """SHA-256 of every file a trained agent's ``source`` (run folder or ``.zip``) loads (``which="auto"``): the
-    model, its observation normalizer and the run's ``config.yaml`` (which rebuilds the pipeline): what flew."""
-    import hashlib
-
-    from ..rl.policy import _find_model, normalizer_path
-
-    model_path, run_dir = _find_model(Path(source), "auto")
-    files = [model_path, normalizer_path(model_path, run_dir), run_dir / "config.yaml"]
-    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in files if f is not None and f.is_file()}
+from .episodes import DAY_S
+from .jobs import check_unique, run_job
+from .policyref import PolicyRef, check_picklable, policy_ref
+from .registry import resolve_policy
 
 
 def progress_line(label: str, row: dict[str, Any]) -> str:
@@ -141,23 +67,26 @@ def run_tasks(tasks: Sequence[tuple[Any, Any, tuple]], workers: int, on_result) 
             on_result(key, value)
 
 
-def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, workers: int = 1,
-                      trace_dir: str | Path | None = None, verbose: bool = True,
+def evaluate_policies(policies: Sequence[PolicyRef | str], seeds: Sequence[int], base: GeoSKConfig,
+                      workers: int = 1, trace_dir: str | Path | None = None, verbose: bool = True,
                       precheck: bool = True, backend: str = "process",
                       address: str | None = None) -> list[dict[str, Any]]:
     """Run every (policy, seed) pair on the scenario ``base``; returns metrics rows in (policy, seed) order.
 
-    ``workers`` > 1 runs the pairs in that many processes (each single-threaded: the env is sequential);
-    ``backend="ray"`` runs them as Ray tasks instead (:mod:`agents.benchmark.ray_backend`; ``address``: a cluster).
-    ValueError before anything runs on an unknown name, a refused scenario or a duplicate (:func:`check_unique`);
-    ``precheck=False`` skips resolving the names here (the caller did).
+    ``policies``: names or :class:`~agents.benchmark.policyref.PolicyRef` s. ``workers`` > 1 runs the pairs in that
+    many processes (each single-threaded: the env is sequential); ``backend="ray"`` runs them as Ray tasks instead
+    (:mod:`agents.benchmark.ray_backend`; ``address``: a cluster). ValueError before anything runs on an unknown
+    name, a refused scenario, a duplicate (:func:`check_unique`) or a policy object that cannot reach the workers;
+    ``precheck=False`` skips resolving the policies here (the caller did).
     """
-    from .registry import resolve_policy
-
-    check_unique(names, seeds)
-    for name in names if precheck else ():  # fail early, in this process: unknown name, broken agent, refused scenario
-        resolve_policy(name, base.with_overrides(episode_days=base.control_interval_s / DAY_S * 2))
-    jobs = [(n, int(s)) for n in names for s in seeds]
+    refs = [policy_ref(p) for p in policies]
+    check_unique([r.name for r in refs], seeds)
+    for ref in refs if precheck else ():  # fail early, in this process: unknown name, broken agent, refused scenario
+        resolve_policy(ref, base.with_overrides(episode_days=base.control_interval_s / DAY_S * 2))
+    if workers > 1 or backend == "ray":
+        for ref in refs:
+            check_picklable(ref)
+    jobs = [(r, int(s)) for r in refs for s in seeds]
     td = None if trace_dir is None else str(trace_dir)
     base_dict = base.to_dict()
     results: dict[tuple[str, int], dict[str, Any]] = {}
@@ -169,42 +98,12 @@ def evaluate_policies(names: list[str], seeds: list[int], base: GeoSKConfig, wor
                   flush=True)
 
     if backend == "ray":
-        from .ray_backend import run_jobs_ray
+        from .ray_backend import run_jobs_ray  # ray: only when asked for
 
-        for key, row in run_jobs_ray(jobs, base_dict, td, verbose, workers=workers, address=address):
-            done(key, row)
+        for (ref, sd), row in run_jobs_ray(jobs, base_dict, td, verbose, workers=workers, address=address):
+            done((ref.name, sd), row)
     else:
-        run_tasks([(key, _job, (key[0], key[1], base_dict, td, verbose)) for key in jobs], workers, done)
-    return [results[k] for k in jobs]
+        run_tasks([((ref.name, sd), run_job, (ref, sd, base_dict, td, verbose)) for ref, sd in jobs], workers, done)
+    return [results[(r.name, s)] for r, s in jobs]
 
 
-def write_evaluation(folder: Path, scenario: GeoSKConfig, days: float, seeds: Sequence[int], policies: Sequence[str],
-                     rows: list[dict[str, Any]], command: str, wall_s: float, *, ideal_dv: dict | None = None,
-                     report: bool = True, plots: bool = True, title: str | None = None,
-                     policy_order: Sequence[str] | None = None) -> dict[str, Any]:
-    """Write one evaluation folder's ``metrics.json`` (the scenario flown, the yardstick, the runs, the summary) and,
-    with ``report``, its report; returns the document. ``ideal_dv``: the scenario's yardstick if already computed
-    (:func:`geosk_env.dynamics.ideal_dv.scenario_yardstick` of ``scenario`` and ``days``); ``title``,
-    ``policy_order``: the report's (a suite run's: its page title and the suite's policy styles)."""
-    import json
-
-    from geosk_env.dynamics.ideal_dv import scenario_yardstick
-
-    from .metrics import summarize
-
-    doc = {
-        "scenario": {"epoch": scenario.epoch, "days": days, "seeds": list(seeds), "policies": list(policies),
-                     "command": command, "config": scenario.to_dict()},
-        "ideal_dv": scenario_yardstick(scenario, days) if ideal_dv is None else ideal_dv,
-        "runs": rows,
-        "summary": summarize(rows),
-        "wall_s": wall_s,
-    }
-    (Path(folder) / "metrics.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
-    if report:
-        from .report import write_report
-
-        kw = {} if title is None else {"title": title}
-        write_report(Path(folder), plots=plots, policy_order=None if policy_order is None else list(policy_order),
-                     **kw)
-    return doc

@@ -26,12 +26,12 @@ from types import TracebackType
 
 STAGING_PREFIX = ".staging-"
 INDEX = "metrics.json"
+# the figures of a scenario folder (agents/benchmark/figures.py), pareto first
+PLOTS = ("pareto", "board", "lon_lat_time", "window", "dv", "range", "arcs")
 
 
 def output_names() -> tuple[str, ...]:
     """Every file or folder an evaluation writes into its output folder (what a new one replaces)."""
-    from .report import PLOTS
-
     return (INDEX, "metrics.csv", "report.md", "report.html", "traces") + tuple(f"{p}.png" for p in PLOTS)
 
 
@@ -67,6 +67,7 @@ class StagedOutput:
         self.out = Path(out)
         if self.out.exists() and not self.out.is_dir():
             raise ValueError(f"--out {self.out} exists and is not a folder")
+        self.created = not self.out.exists()  # a failed run leaves no folder it made
         self.out.mkdir(parents=True, exist_ok=True)
         remove_stale_staging(self.out)
         self.path = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", dir=self.out))
@@ -81,6 +82,11 @@ class StagedOutput:
 
     def discard(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
+        if not self.committed and self.created:
+            try:
+                self.out.rmdir()  # only if empty: nothing else was written there meanwhile
+            except OSError:
+                pass
 
     def commit(self) -> None:
         """Swap the staged outputs into ``out`` (module docstring); ``metrics.json`` must be among them."""

@@ -3,7 +3,7 @@
 >>> suite = load_suite("test")                       # Suite(name, description, scenarios)
 >>> [s.name for s in suite.scenarios]
 >>> cfg = suite.scenarios[0].evaluation_config()     # the GeoSKConfig a policy is evaluated on
->>> run_suite(suite, ["tpm-case2b", "lqr"], [0, 1, 2], Path("reports/test"))   # what ``evaluate.py --suite`` does
+>>> load_scenario("my_scenario.yaml"), load_suite("my_suite.yaml")   # a user's files, in the same formats
 
 A scenario file holds GeoSK-v0 config keys only (:class:`GeoSKConfig`), so that a training config can start from it
 (``env: {config: configs/scenarios/train-143e-2024.yaml}``). Evaluated, it runs from its ``epoch`` for its
@@ -15,20 +15,15 @@ The protocol and the suites' contents: ``docs/benchmark.md``. The rule that keep
 (training draws start epochs over ``[epoch, epoch + epoch_range_days]`` and runs ``episode_days`` from each), and the
 suite as a whole has a station longitude and a spacecraft that no ``train`` scenario has.
 
-:func:`run_suite` evaluates every policy on every scenario by calling the single-scenario command
-(:func:`agents.benchmark.cli.main`, hence the runner) once per scenario into ``OUT/<scenario>/``, then writes the
-leaderboard (:mod:`agents.benchmark.leaderboard`) and the suite report (:mod:`agents.benchmark.report`). Every policy flies
-every scenario (``agents.benchmark.registry.resolve_policy``: a trained agent is rebuilt for the scenario's station,
-spacecraft, window and noise); one the registry refuses on a scenario (a trained agent whose control interval is not
-the scenario's) is not run there: ``OUT/suite.json`` records why, and the leaderboard lists it as not run.
+Loading only: running a suite is :func:`agents.benchmark.api.run_suite`. Every policy flies every scenario
+(``agents.benchmark.registry.resolve_policy``: a trained agent is rebuilt for the scenario's station, spacecraft,
+window and noise); :func:`off_scenario` says why one cannot (a trained agent whose control interval is not the
+scenario's). The policies a suite run leaves out of its default set, with the reasons, are data in
+``configs/suites.yaml`` (``left_out_by_default``, :func:`left_out_by_default`).
 """
 from __future__ import annotations
 
-import json
-import os
 import re
-import sys
-import time
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -38,6 +33,11 @@ import yaml
 from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.timescales import Epoch
 from geosk_env.resources import configs_dir
+
+from .episodes import evaluation_config
+from .jobs import check_unique
+from .policyref import policy_ref
+from .registry import BASELINES, looks_like_path, nav_baseline, resolve_policy, resolve_rl_path
 
 SUITES_FILE = "suites.yaml"
 SCENARIO_DIR = "scenarios"
@@ -50,11 +50,13 @@ DAY_S = 86400.0
 
 @dataclass(frozen=True)
 class Scenario:
-    """One named scenario: ``configs/scenarios/<name>.yaml`` and its validated config."""
+    """One named scenario: a GeoSK-v0 config file (``configs/scenarios/<name>.yaml``, or a user's) and its config.
+    ``shipped``: one of the benchmark's own files."""
 
     name: str
     path: Path
     config: GeoSKConfig
+    shipped: bool = True
 
     @property
     def days(self) -> float:
@@ -63,8 +65,6 @@ class Scenario:
 
     def evaluation_config(self) -> GeoSKConfig:
         """The config a policy is evaluated on: from ``epoch`` for ``days``, no epoch range, no termination."""
-        from .episodes import evaluation_config
-
         return evaluation_config(self.config, self.days)
 
     def span_jd(self) -> tuple[float, float]:
@@ -85,11 +85,18 @@ class Scenario:
 
 @dataclass(frozen=True)
 class Suite:
-    """A named, ordered set of scenarios."""
+    """A named, ordered set of scenarios. ``source``: ``configs/suites.yaml`` for the benchmark's own suites, the
+    file it came from for a user's, ``""`` for an ad-hoc list (``--scenario``)."""
 
     name: str
     description: str
     scenarios: tuple[Scenario, ...]
+    source: str = SUITES_FILE
+
+    @property
+    def shipped(self) -> bool:
+        """One of the benchmark's own suites, with the benchmark's own scenario files."""
+        return self.source == SUITES_FILE and all(s.shipped for s in self.scenarios)
 
     @property
     def names(self) -> list[str]:
@@ -119,22 +126,57 @@ def scenario_names() -> list[str]:
     return sorted(p.stem for p in scenarios_dir().glob("*.yaml"))
 
 
-def load_scenario(name: str) -> Scenario:
-    """The shipped scenario ``name``; ValueError listing the valid names."""
-    if not isinstance(name, str) or not NAME_RE.match(name) or not (scenarios_dir() / f"{name}.yaml").is_file():
-        raise ValueError(f"unknown scenario {name!r}; valid: {', '.join(scenario_names())}")
-    path = scenarios_dir() / f"{name}.yaml"
-    return Scenario(name, path, GeoSKConfig.from_yaml(path))
+def looks_like_file(ref: str) -> bool:
+    """A scenario or suite given as a file: it ends in ``.yaml``/``.yml`` or contains a path separator."""
+    return ref.endswith((".yaml", ".yml")) or "/" in ref or "\\" in ref
 
 
-def _suites_raw() -> dict[str, Any]:
-    path = configs_dir() / SUITES_FILE
+def load_scenario(ref: str | Path, relative_to: Path | None = None) -> Scenario:
+    """A shipped scenario by name, or a scenario file (a GeoSK-v0 config YAML: every key a :class:`GeoSKConfig` key,
+    unknown keys refused); ValueError listing the shipped names, FileNotFoundError naming a missing file.
+    ``relative_to``: the folder a relative file path is read from (a suite file's)."""
+    text = str(ref)
+    if isinstance(ref, Path) or looks_like_file(text):
+        path = Path(text)
+        if relative_to is not None and not path.is_absolute():
+            path = relative_to / path
+        if not path.is_file():
+            raise FileNotFoundError(f"scenario file not found: {path}")
+        return Scenario(path.stem, path, GeoSKConfig.from_yaml(path), shipped=False)
+    if not NAME_RE.match(text) or not (scenarios_dir() / f"{text}.yaml").is_file():
+        raise ValueError(f"unknown scenario {text!r}; valid: {', '.join(scenario_names())} (or a scenario file, "
+                         "path/to/scenario.yaml)")
+    path = scenarios_dir() / f"{text}.yaml"
+    return Scenario(text, path, GeoSKConfig.from_yaml(path))
+
+
+LEFT_OUT_KEY = "left_out_by_default"  # in configs/suites.yaml: the policies a suite run leaves out by default
+
+
+def _read_suites_file(path: Path) -> dict[str, Any]:
     if not path.is_file():
-        raise FileNotFoundError(f"suite list not found: {path}")
-    raw = yaml.safe_load(path.read_text()) or {}
+        raise FileNotFoundError(f"suite file not found: {path}")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML: {exc}") from None
     if not isinstance(raw, Mapping):
         raise ValueError(f"{path}: must map suite names to {{description, scenarios}}, got {type(raw).__name__}")
     return dict(raw)
+
+
+def _suites_raw() -> dict[str, Any]:
+    raw = _read_suites_file(configs_dir() / SUITES_FILE)
+    raw.pop(LEFT_OUT_KEY, None)
+    return raw
+
+
+def left_out_by_default() -> dict[str, str]:
+    """Policies a suite run leaves out of its default set, with the reason (``configs/suites.yaml``)."""
+    raw = _read_suites_file(configs_dir() / SUITES_FILE).get(LEFT_OUT_KEY) or {}
+    if not isinstance(raw, Mapping) or not all(isinstance(v, str) for v in raw.values()):
+        raise ValueError(f"{SUITES_FILE}: {LEFT_OUT_KEY} must map policy names to reasons")
+    return {str(k): " ".join(v.split()) for k, v in raw.items()}
 
 
 def suite_names() -> list[str]:
@@ -142,13 +184,7 @@ def suite_names() -> list[str]:
     return list(_suites_raw())
 
 
-def load_suite(name: str) -> Suite:
-    """The suite ``name`` with its scenarios loaded; ValueError listing the valid names (suites, or scenarios)."""
-    raw = _suites_raw()
-    if name not in raw:
-        raise ValueError(f"unknown suite {name!r}; valid: {', '.join(raw)}")
-    entry = raw[name]
-    where = f"{SUITES_FILE}: suite {name!r}"
+def _suite_from_entry(name: str, entry: Any, where: str, source: str, relative_to: Path | None) -> Suite:
     if not isinstance(entry, Mapping) or set(entry) - {"description", "scenarios"} or "scenarios" not in entry:
         raise ValueError(f"{where} must be a mapping with keys 'scenarios' (a list of names) and 'description'")
     names = entry["scenarios"]
@@ -158,24 +194,57 @@ def load_suite(name: str) -> Suite:
     if dup:
         raise ValueError(f"{where}: scenario(s) listed twice: {dup}")
     try:
-        scen = tuple(load_scenario(n) for n in names)
-    except ValueError as exc:
+        scen = tuple(load_scenario(n, relative_to) for n in names)
+    except (ValueError, FileNotFoundError) as exc:
         raise ValueError(f"{where}: {exc}") from None
-    return Suite(name, " ".join(str(entry.get("description", "")).split()), scen)
+    dup = sorted({s.name for s in scen if [x.name for x in scen].count(s.name) > 1})
+    if dup:
+        raise ValueError(f"{where}: two scenarios share the name(s) {dup} (the output folders would collide)")
+    return Suite(name, " ".join(str(entry.get("description", "")).split()), scen, source)
+
+
+def load_suite(ref: str | Path) -> Suite:
+    """A shipped suite by name, or a user's suite file (the format of ``configs/suites.yaml``: ``NAME:
+    {description, scenarios: [shipped names or scenario files, relative to the suite file]}``; a file with several
+    suites takes ``FILE:NAME``). ValueError listing the valid names."""
+    text = str(ref)
+    if isinstance(ref, Path) or looks_like_file(text.rsplit(":", 1)[0] if ":" in text else text):
+        file, _, pick = text.rpartition(":") if re.search(r"\.ya?ml:[^/\\]+$", text) else (text, "", "")
+        path = Path(file)
+        raw = _read_suites_file(path)
+        raw.pop(LEFT_OUT_KEY, None)
+        if not raw:
+            raise ValueError(f"{path}: no suite in the file")
+        if not pick:
+            if len(raw) > 1:
+                raise ValueError(f"{path} holds several suites ({', '.join(raw)}): give {path}:NAME")
+            pick = next(iter(raw))
+        if pick not in raw:
+            raise ValueError(f"{path}: no suite {pick!r}; it has {', '.join(raw)}")
+        return _suite_from_entry(str(pick), raw[pick], f"{path}: suite {pick!r}", str(path), path.parent)
+    raw = _suites_raw()
+    if text not in raw:
+        raise ValueError(f"unknown suite {text!r}; valid: {', '.join(raw)} (or a suite file, path/to/suite.yaml)")
+    return _suite_from_entry(text, raw[text], f"{SUITES_FILE}: suite {text!r}", SUITES_FILE, None)
 
 
 def load_suites() -> dict[str, Suite]:
     return {n: load_suite(n) for n in suite_names()}
 
 
-def named_scenarios(names: Sequence[str]) -> Suite:
-    """An ad-hoc suite ``scenarios`` of the named scenarios (``evaluate.py --scenario a,b``)."""
-    dup = sorted({n for n in names if list(names).count(n) > 1})
+def named_scenarios(names: Sequence[str | Path]) -> Suite:
+    """An ad-hoc suite ``scenarios`` of the named scenarios or scenario files (``evaluate.py --scenario a,b``)."""
+    names = [str(n) for n in names]
+    dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ValueError(f"scenario(s) given twice: {dup}")
     if not names:
         raise ValueError(f"no scenario given; valid: {', '.join(scenario_names())}")
-    return Suite("scenarios", "named scenarios", tuple(load_scenario(n) for n in names))
+    scen = tuple(load_scenario(n) for n in names)
+    dup = sorted({s.name for s in scen if [x.name for x in scen].count(s.name) > 1})
+    if dup:
+        raise ValueError(f"two scenarios share the name(s) {dup} (the output folders would collide); rename a file")
+    return Suite("scenarios", "named scenarios", scen, "")
 
 
 # -- the held-out rule --------------------------------------------------------------------------------------------
@@ -208,31 +277,29 @@ def held_out_from(test: Suite, others: Sequence[Suite]) -> list[str]:
 
 
 # -- policies that fly the scenario ---------------------------------------------------------------------------------
-def check_policy_names(names: Sequence[str]) -> None:
+def check_policy_names(policies: Sequence[Any]) -> None:
     """ValueError (the registry's, naming the valid names) for a name that is no baseline, ``NAME+nav``, released agent
-    or existing run folder / model file, and for duplicates; before anything runs."""
-    from .registry import BASELINES, looks_like_path, nav_baseline, resolve_rl_path
-    from .runner import check_unique
-
-    check_unique(list(names), [0])
-    for n in names:
+    or existing run folder / model file, and for duplicates; before anything runs. User policies are checked by
+    :func:`off_scenario` (they are built for each scenario)."""
+    refs = [policy_ref(p) for p in policies]
+    check_unique([r.name for r in refs], [0])
+    for r in refs:
+        if r.kind != "name":
+            continue
+        n = r.target
         if looks_like_path(n) or n not in BASELINES and nav_baseline(n) is None:
             if resolve_rl_path(n) is None:
-                from .registry import resolve_policy
-
                 resolve_policy(n, GeoSKConfig(episode_days=1.0))  # raises the registry's error naming the choices
 
 
-def off_scenario(name: str, scenario: GeoSKConfig) -> str | None:
-    """Why policy ``name`` cannot fly ``scenario`` (the registry's refusal, e.g. a trained agent whose control interval
+def off_scenario(policy: Any, scenario: GeoSKConfig) -> str | None:
+    """Why ``policy`` cannot fly ``scenario`` (the registry's refusal, e.g. a trained agent whose control interval
     is not the scenario's), or None if it flies it. Every policy flies the scenario with at most its own
     :data:`POLICY_KEYS` (``agents.benchmark.registry.resolve_policy`` refuses anything else); checked on a short copy.
     """
-    from .registry import resolve_policy
-
     probe = scenario.with_overrides(episode_days=2 * scenario.control_interval_s / DAY_S)
     try:
-        r = resolve_policy(name, probe)
+        r = resolve_policy(policy_ref(policy), probe)
     except ValueError as exc:
         return str(exc)
     want, got = probe.to_dict(), r.env_config.to_dict()
@@ -247,13 +314,6 @@ def _short(v: Any) -> str:
     return f"{v:g}" if isinstance(v, float) else str(v)
 
 
-# -- running a suite ------------------------------------------------------------------------------------------------
-def _config_arg(path: Path) -> str:
-    """The scenario path as the per-scenario command shows it (relative to the working folder when inside it)."""
-    rel = os.path.relpath(path)
-    return rel if not rel.startswith("..") else str(path)
-
-
 # Rough CPU seconds of one policy-year (benchmarks/bench_suite.py, docs/benchmark.md "Cost"): used only to start the
 # longest episodes first, so that the pool does not end on one long episode with the other workers idle.
 JOB_COST_S = {"mpc": 27.0, "oracle": 27.0, "sac": 14.0, "ppo": 13.0, "tpm-case2b+nav": 11.0, "tpm-case2+nav": 9.0,
@@ -261,182 +321,3 @@ JOB_COST_S = {"mpc": 27.0, "oracle": 27.0, "sac": 14.0, "ppo": 13.0, "tpm-case2b
 DEFAULT_JOB_COST_S = 8.0  # the plain target point methods (6-8 s); an unknown agent counts as a TPM
 
 
-def run_suite(suite: Suite, policies: Sequence[str], seeds: Sequence[int], out: Path, *, workers: int = 1,
-              traces: bool = True, report: bool = True, quiet: bool = False, command: str = "",
-              days: float | None = None, left_out: Mapping[str, str] | None = None) -> int:
-    """Evaluate ``policies`` × ``seeds`` on every scenario of ``suite`` into ``out/<scenario>/``, then the leaderboard
-    (``out/leaderboard.{md,json,csv,png}``) and ``out/report.{md,html}``. Returns the exit code (0 ok, 2 bad input,
-    130 interrupted).
-
-    Every episode of every scenario, and each scenario's ideal ΔV, is one task of ONE worker pool (the per-scenario
-    pools of a loop left the workers idle during each pool's start-up, the ideal ΔV, the report and the tail of its
-    last episodes). A scenario's folder is written, all or nothing (:mod:`agents.benchmark.staging`), as soon as its
-    last episode is in, while the pool goes on with the next scenarios; its ``metrics.json`` is what the
-    single-scenario command in its ``scenario.command`` writes. ``days`` shortens every scenario to that length
-    (quick checks; default: each scenario's own ``episode_days``). ``left_out``: default policies not run, with
-    the reason (recorded in ``suite.json``).
-    """
-    import shlex
-    from contextlib import ExitStack
-
-    from geosk_env.dynamics.ideal_dv import scenario_yardstick
-
-    from .runner import _job, check_unique, progress_line, run_tasks, write_evaluation
-    from .report import suite_scenario_title
-    from .staging import StagedOutput
-
-    check_policy_names(policies)  # an unknown name fails here, not as "not run" on every scenario
-    check_unique(list(policies), list(seeds))  # (check_policy_names checks the names only)
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out} is a file, not a folder")
-
-    def length(scn: Scenario) -> float:
-        return scn.days if days is None else float(days)
-
-    record: dict[str, Any] = {"suite": suite.name, "description": suite.description, "seeds": list(seeds),
-                              "policies": list(policies), "command": command, "days": days,
-                              "scenarios": [{"name": s.name, "file": f"{SCENARIO_DIR}/{s.name}.yaml",
-                                             "summary": s.summary(length(s)), "days": length(s)}
-                                            for s in suite.scenarios],
-                              "not_run": {}, "done": [], "finished_s": {}, "workers": workers,
-                              "left_out_of_default": dict(left_out or {})}
-    plan = []  # (scenario, its evaluation config, the policies that fly it), every refusal known before any run
-    for scn in suite.scenarios:
-        cfg = scn.evaluation_config().with_overrides(episode_days=length(scn))
-        fit, skip = [], {}
-        for p in policies:
-            why = off_scenario(p, cfg)
-            if why is None:
-                fit.append(p)
-            else:
-                skip[p] = why
-        record["not_run"][scn.name] = skip
-        plan.append((scn, cfg, fit))
-        if not quiet:
-            print(f"== {suite.name}: {scn.name} ({scn.summary(length(scn))}): {len(fit)} policies x {len(seeds)} seeds"
-                  + (f"; not run: {', '.join(skip)}" if skip else ""), file=sys.stderr, flush=True)
-    out.mkdir(parents=True, exist_ok=True)
-    record["done"] = [scn.name for scn, cfg, fit in plan if not fit]  # nothing to run there
-    _write_record(out, record)  # from the start: an interrupted run always has its record
-    t_all = time.perf_counter()
-    try:
-        with ExitStack() as stack:
-            stages, trace_dirs, tasks = {}, {}, []
-            for scn, cfg, fit in plan:
-                if not fit:
-                    continue
-                stages[scn.name] = stack.enter_context(StagedOutput(out / scn.name))
-                trace_dirs[scn.name] = None
-                if traces:
-                    trace_dirs[scn.name] = stages[scn.name].path / "traces"
-                    trace_dirs[scn.name].mkdir()
-                tasks.append(((scn.name, "ideal", 0), scenario_yardstick, (cfg, length(scn))))
-            for scn, cfg, fit in plan:  # scenario by scenario (so they finish in turn), the longest episodes first
-                order = sorted(fit, key=lambda n: -JOB_COST_S.get(n, DEFAULT_JOB_COST_S))
-                td = None if trace_dirs.get(scn.name) is None else str(trace_dirs[scn.name])
-                tasks += [((scn.name, n, int(sd)), _job, (n, int(sd), cfg.to_dict(), td, False))
-                          for n in order for sd in seeds]
-            pending = {scn.name: len(fit) * len(seeds) + 1 for scn, cfg, fit in plan if fit}
-            results: dict[str, dict] = {name: {} for name in pending}
-            n_episodes = sum(len(fit) for scn, cfg, fit in plan) * len(seeds)
-            n_done = 0
-            order = list(policies)  # the suite page's policy styles, used by every scenario report
-
-            def finish(scn: Scenario, cfg: GeoSKConfig, fit: list[str]) -> None:
-                res = results[scn.name]
-                rows = [res[(n, int(sd))] for n in fit for sd in seeds]
-                argv = ["--config", _config_arg(scn.path), "--days", repr(length(scn)), "--policy", ",".join(fit),
-                        "--seeds", ",".join(map(str, seeds)), "--out", str(out / scn.name)]
-                argv += (["--no-traces"] if not traces else []) + (["--no-report"] if not report else [])
-                cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in argv)
-                stage = stages[scn.name]
-                # its wall_s: from the suite's start until it was written (its episodes shared one pool)
-                write_evaluation(stage.path, cfg, length(scn), seeds, fit, rows, cmd, time.perf_counter() - t_all,
-                                 ideal_dv=res["ideal"], report=report, plots=traces, policy_order=order,
-                                 title=suite_scenario_title(suite.name, scn.name))
-                stage.commit()
-                done = set(record["done"]) | {scn.name}
-                record["done"] = [n for n in suite.names if n in done]  # in the suite's order
-                record["finished_s"][scn.name] = time.perf_counter() - t_all
-                _write_record(out, record)  # after every scenario: an interrupted run keeps its record
-                if not quiet:
-                    print(f"wrote {out / scn.name / 'metrics.json'} ({record['finished_s'][scn.name]:.0f} s)",
-                          file=sys.stderr, flush=True)
-
-            by_name = {scn.name: (scn, cfg, fit) for scn, cfg, fit in plan}
-
-            def on_result(key: tuple[str, str, int], value: Any) -> None:
-                nonlocal n_done
-                name, what, sd = key
-                if what == "ideal":
-                    results[name]["ideal"] = value
-                else:
-                    results[name][(what, sd)] = value
-                    n_done += 1
-                    if not quiet:
-                        print(progress_line(f"[{n_done}/{n_episodes}] {name}: {what} seed {sd}",
-                                            value), file=sys.stderr, flush=True)
-                pending[name] -= 1
-                if pending[name] == 0:
-                    finish(*by_name[name])
-
-            run_tasks(tasks, workers, on_result)
-    except KeyboardInterrupt:
-        print(f"evaluate.py: interrupted: the worker processes were stopped; the scenarios written so far are in "
-              f"{out} (suite.json lists them), the others were not touched", file=sys.stderr)
-        return 130
-    except (ValueError, OSError) as e:
-        print(f"evaluate.py: error: {e} (the scenarios written before it are listed in {out / 'suite.json'})",
-              file=sys.stderr)
-        return 2
-    record["wall_s"] = time.perf_counter() - t_all
-    _write_record(out, record)
-    from .leaderboard import write_leaderboard
-
-    write_leaderboard(out)
-    if report:
-        from .report import write_suite_report
-
-        write_suite_report(out, scenarios=False)  # the scenario reports were written with the suite's styles
-    if not quiet:
-        print(f"wrote {out / 'leaderboard.md'} ({record['wall_s']:.0f} s)", file=sys.stderr)
-    return 0
-
-
-def _write_record(out: Path, record: dict[str, Any]) -> None:
-    tmp = out / "suite.json.tmp"
-    tmp.write_text(json.dumps(record, indent=1) + "\n")
-    tmp.replace(out / "suite.json")
-
-
-def suite_main(a: Any, argv: Sequence[str] | None = None) -> int:
-    """``evaluate.py --suite NAME`` / ``--scenario A,B``: the parsed arguments of :func:`agents.benchmark.cli.parse_args`.
-
-    The scenarios fix the epoch, the config and the length: ``--config`` and ``--epoch`` are refused; ``--days``
-    (or ``--smoke``) shortens every scenario, for a quick check only (a published result uses the scenarios' own).
-    """
-    import shlex
-
-    from .cli import SUITE_SKIPPED
-
-    args = list(sys.argv[1:] if argv is None else argv)
-    try:
-        if a.suite and a.scenario:
-            raise ValueError("give --suite or --scenario, not both")
-        if a.backend != "process":
-            raise ValueError("--backend ray does not go with --suite/--scenario yet: a suite runs in local worker "
-                             "processes (--workers)")
-        if a.config or a.epoch:
-            raise ValueError("--config and --epoch do not go with --suite/--scenario: each scenario file fixes them "
-                             f"(configs/{SCENARIO_DIR}/<name>.yaml)")
-        suite = load_suite(a.suite) if a.suite else named_scenarios([s.strip() for s in a.scenario.split(",")
-                                                                      if s.strip()])
-        days = a.days if (a.smoke or any(x == "--days" or x.startswith("--days=") for x in args)) else None
-        cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in args)
-        return run_suite(suite, a.policies, a.seeds, a.out, workers=a.workers, traces=not a.no_traces,
-                         report=not a.no_report, quiet=a.quiet, command=cmd, days=days,
-                         left_out=None if a.policy_given or a.smoke else SUITE_SKIPPED)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"evaluate.py: error: {e}", file=sys.stderr)
-        return 2

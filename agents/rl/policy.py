@@ -178,7 +178,7 @@ def _one_line(space: spaces.Space) -> str:
     return " ".join(str(space).split())
 
 
-def _find_model(path: Path, which: str) -> tuple[Path, Path]:
+def find_model(path: Path, which: str) -> tuple[Path, Path]:
     """(model zip, run folder) for a run folder and ``which``, or for a model zip (config.yaml beside or above)."""
     if path.is_file():
         if path.suffix != ".zip":
@@ -271,7 +271,7 @@ def load_rl_policy(path: str | Path, which: str = "auto", env: Any = None, devic
     optionally a GeoSK-v0 env to check the model's spaces against (the spaces the env config implies are always
     checked). ValueError naming both spaces on a mismatch, or the key and both values of a refused scenario.
     """
-    model_path, run_dir = _find_model(Path(path), which)
+    model_path, run_dir = find_model(Path(path), which)
     train_cfg, obs_cfg, algo = read_run_sections(run_dir)
     label = run_dir.name if model_path.parent == run_dir else f"{run_dir.name}/{model_path.stem}"
     env_cfg = train_cfg if scenario is None else agent_env_config(train_cfg, scenario, label)
