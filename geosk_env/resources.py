@@ -41,10 +41,13 @@ def packaged_config(name: str) -> Path:
 
 def resolve_config_path(path: str | Path) -> Path:
     """``path`` if it exists; else, for a bare file name of a shipped config (``sac.yaml``), that file; else ``path``
-    unchanged (the caller's not-found error names it). Lets an installed ``geosk-train --config sac.yaml`` work."""
+    unchanged (the caller's not-found error names it). Lets an installed ``geosk-train --config sac.yaml`` work; a
+    benchmark scenario's name (``test-143e-2027``) is its file in ``configs/scenarios/``."""
     p = Path(path)
     if p.exists() or p.name != str(path):
         return p
+    if (configs_dir() / SCENARIO_DIR / f"{p.name}.yaml").is_file():  # a benchmark scenario by name
+        return configs_dir() / SCENARIO_DIR / f"{p.name}.yaml"
     try:
         return packaged_config(p.name)
     except FileNotFoundError:

@@ -47,3 +47,18 @@ def test_bad_address_exits_2(tmp_path, capsys):
     s.close()
     assert main(ARGS + ["--out", str(tmp_path / "y"), "--backend", "ray", "--address", f"127.0.0.1:{port}"]) == 2
     assert f"127.0.0.1:{port}" in capsys.readouterr().err
+
+
+def test_ray_backend_runs_a_suite_with_the_process_pool_metrics(tmp_path):
+    """--suite/--scenario with --backend ray: the same tasks (episodes and yardsticks) as Ray tasks, the same folders."""
+    args = ["--scenario", "test-143e-2034,test-75e-2029", "--policy", "lqr,tpm-case2b", "--days", "0.25", "--seeds",
+            "0", "--no-traces", "--no-report", "--quiet", "--workers", "2"]
+    assert main(args + ["--out", str(tmp_path / "process")]) == 0
+    assert main(args + ["--out", str(tmp_path / "ray"), "--backend", "ray"]) == 0
+    for name in ("test-143e-2034", "test-75e-2029"):
+        a = json.loads((tmp_path / "process" / name / "metrics.json").read_text())
+        b = json.loads((tmp_path / "ray" / name / "metrics.json").read_text())
+        assert a["ideal_dv"] == b["ideal_dv"]
+        for r in a["runs"] + b["runs"]:
+            r.pop("wall_s")
+        assert a["runs"] == b["runs"] and len(a["runs"]) == 2

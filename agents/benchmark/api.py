@@ -131,7 +131,8 @@ def _refuse_overwriting_a_benchmark(out: Path, is_benchmark: bool) -> None:
 
 def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence[int], out: Path, *,
               workers: int = 1, traces: bool = True, report: bool = True, quiet: bool = False, command: str = "",
-              days: float | None = None, left_out: Mapping[str, str] | None = None) -> int:
+              days: float | None = None, left_out: Mapping[str, str] | None = None, backend: str = "process",
+              address: str | None = None) -> int:
     """Evaluate ``policies`` × ``seeds`` on every scenario of ``suite`` into ``out/<scenario>/``, then the suite page
     and leaderboard (:func:`agents.benchmark.pages.write_suite_page`). Returns the exit code (0 ok, 2 bad input,
     130 interrupted); ValueError for bad input found before anything is written.
@@ -141,6 +142,7 @@ def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence
     ``metrics.json`` is what the single-scenario command in its ``scenario.command`` writes. ``days`` shortens every
     scenario to that length (quick checks, labelled "not a benchmark result"; default: each scenario's own
     ``episode_days``). ``left_out``: default policies not run, with the reason (recorded in ``suite.json``).
+    ``backend="ray"`` (``address``: a cluster) runs the same tasks as Ray tasks.
     """
     refs = [policy_ref(p) for p in policies]
     check_policy_names(refs)  # an unknown name fails here, not as "not run" on every scenario
@@ -150,7 +152,7 @@ def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence
     for r in refs:  # user code that does not import or build is an error, not "not run" on every scenario
         if r.kind != "name":
             resolve_policy(r, probe)
-    if workers > 1:
+    if workers > 1 or backend == "ray":
         for r in refs:
             check_picklable(r)
     out = Path(out)
@@ -261,12 +263,12 @@ def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence
                 if pending[name] == 0:
                     finish(*by_name[name])
 
-            run_tasks(tasks, workers, on_result)
+            run_tasks(tasks, workers, on_result, backend=backend, address=address)
     except KeyboardInterrupt:
         print(f"evaluate.py: interrupted: the worker processes were stopped; the scenarios written so far are in "
               f"{out} ({SUITE_INDEX} lists them), the others were not touched", file=sys.stderr)
         return 130
-    except (ValueError, OSError) as e:
+    except (ValueError, OSError) as e:  # ConnectionError (a Ray address that does not answer) is an OSError
         print(f"evaluate.py: error: {e} (the scenarios written before it are listed in {out / SUITE_INDEX})",
               file=sys.stderr)
         return 2
@@ -323,13 +325,11 @@ def evaluate(policy: Any, *, suite: str | Path | None = None, scenarios: Sequenc
                           verbose=verbose, backend=backend, address=address,
                           command=f"evaluate(policy=[{quoted}], seeds={seeds}, days={length!r})")
         return BenchmarkResult.from_folder(out)
-    if backend != "process":
-        raise ValueError("backend='ray' does not go with a suite yet: a suite runs in local worker processes")
     s = load_suite(suite) if suite is not None else named_scenarios(_as_list(scenarios))
     where = f"suite={str(suite)!r}" if suite is not None else f"scenarios={[str(x) for x in _as_list(scenarios)]}"
     cmd = f"evaluate(policy=[{quoted}], {where}, seeds={seeds}" + (f", days={days!r})" if days else ")")
     rc = run_suite(s, refs, seeds, out, workers=workers, traces=traces, report=report, quiet=not verbose,
-                   command=cmd, days=days)
+                   command=cmd, days=days, backend=backend, address=address)
     if rc == 130:
         raise KeyboardInterrupt
     if rc != 0:

@@ -175,9 +175,6 @@ def suite_main(a: argparse.Namespace, argv: list[str] | None) -> int:
     try:
         if a.suite and a.scenario:
             raise ValueError("give --suite or --scenario, not both")
-        if a.backend != "process":
-            raise ValueError("--backend ray does not go with --suite/--scenario yet: a suite runs in local worker "
-                             "processes (--workers)")
         if a.config or a.epoch:
             raise ValueError("--config and --epoch do not go with --suite/--scenario: each scenario file fixes them")
         if a.suite is not None and not a.suite.strip():
@@ -188,7 +185,8 @@ def suite_main(a: argparse.Namespace, argv: list[str] | None) -> int:
         cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in args)
         return run_suite(suite, a.policies, a.seeds, a.out, workers=a.workers, traces=not a.no_traces,
                          report=not a.no_report, quiet=a.quiet, command=cmd, days=days,
-                         left_out=None if a.policy_given or a.smoke else left_out_by_default())
+                         left_out=None if a.policy_given or a.smoke else left_out_by_default(),
+                         backend=a.backend, address=a.address)
     except (ValueError, FileNotFoundError) as e:
         return _err(str(e))
 

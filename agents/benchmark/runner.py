@@ -47,12 +47,22 @@ def _worker_init() -> None:
         sys.modules["torch"].set_num_threads(1)
 
 
-def run_tasks(tasks: Sequence[tuple[Any, Any, tuple]], workers: int, on_result) -> None:
+def run_tasks(tasks: Sequence[tuple[Any, Any, tuple]], workers: int, on_result, backend: str = "process",
+              address: str | None = None, verbose: bool = False) -> None:
     """Run ``tasks`` (``(key, function, args)``, picklable) in ``workers`` processes, calling ``on_result(key, value)``
     in this process as each one finishes (in any order); in this process when ``workers`` <= 1 or one task.
+    ``backend="ray"``: as Ray tasks instead (:mod:`agents.benchmark.ray_backend`; ``address``: a cluster).
 
     A failed task or Ctrl-C terminates the workers at once (the queued tasks never start) and re-raises here.
     """
+    if backend == "ray":
+        from .ray_backend import run_tasks_ray  # ray: only when asked for
+
+        for key, value in run_tasks_ray(tasks, workers, address, verbose):
+            on_result(key, value)
+        return
+    if backend != "process":
+        raise ValueError(f"unknown backend {backend!r}; valid: process, ray")
     if workers <= 1 or len(tasks) <= 1:
         for key, fn, args in tasks:
             on_result(key, fn(*args))
@@ -97,13 +107,8 @@ def evaluate_policies(policies: Sequence[PolicyRef | str], seeds: Sequence[int],
             print(progress_line(f"[{len(results)}/{len(jobs)}] {key[0]} seed {key[1]}", row), file=sys.stderr,
                   flush=True)
 
-    if backend == "ray":
-        from .ray_backend import run_jobs_ray  # ray: only when asked for
-
-        for (ref, sd), row in run_jobs_ray(jobs, base_dict, td, verbose, workers=workers, address=address):
-            done((ref.name, sd), row)
-    else:
-        run_tasks([((ref.name, sd), run_job, (ref, sd, base_dict, td, verbose)) for ref, sd in jobs], workers, done)
+    run_tasks([((ref.name, sd), run_job, (ref, sd, base_dict, td, verbose)) for ref, sd in jobs], workers, done,
+              backend=backend, address=address, verbose=verbose)
     return [results[(r.name, s)] for r, s in jobs]
 
 

@@ -396,10 +396,14 @@ class RunConfig:
 
 
 def _env_config(data: Mapping[str, Any]) -> GeoSKConfig:
-    """GeoSK-v0 keyword arguments → GeoSKConfig (``config:`` names a scenario YAML to start from)."""
+    """GeoSK-v0 keyword arguments → GeoSKConfig (``config:`` names a scenario YAML or a benchmark scenario to start
+    from)."""
     d = dict(data)
     try:
-        base = load_config(GeoSKConfig, d.pop("config", None))
+        cfg = d.pop("config", None)
+        if isinstance(cfg, str):
+            cfg = resolve_config_path(cfg)  # a benchmark scenario by name, or a shipped config file
+        base = load_config(GeoSKConfig, cfg)
         return base.with_overrides(**d) if d else base
     except (ValueError, TypeError) as exc:
         raise ValueError(f"env: {exc}") from None
