@@ -267,6 +267,19 @@ class Engine:
             self._slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
             self._pool = thread_pool(self.n_threads)
 
+    # -- pickling: the thread guard and the thread pool belong to one process, not to the state -------------
+    def __getstate__(self) -> dict:
+        st = dict(self.__dict__)
+        st.pop("_lock", None)
+        st.pop("_pool", None)
+        return st
+
+    def __setstate__(self, st: dict) -> None:
+        self.__dict__.update(st)
+        self._lock = threading.Lock()
+        if self.n_threads > 1:
+            self._pool = thread_pool(self.n_threads)
+
     # -- views of the state ---------------------------------------------------------------------------------
     @property
     def y(self) -> np.ndarray:

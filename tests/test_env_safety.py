@@ -270,3 +270,26 @@ def test_batched_thread_count_follows_geosk_num_threads(monkeypatch):
             default_threads()
     monkeypatch.delenv("GEOSK_NUM_THREADS")
     assert default_threads() >= 1
+
+
+def test_envs_pickle_and_deepcopy_and_step_on_as_the_original():
+    """The thread guard (a lock) and the thread pool are left out of the pickled state and made anew: a copy taken
+    mid-episode steps on bit for bit as the original, single and batched."""
+    import copy
+    import pickle
+
+    env = GeoSKEnv(episode_days=1.0)
+    env.reset(seed=3)
+    env.step(np.array([0.1, 0.2, 0.3], dtype=np.float32))
+    copies = [pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+    a = np.array([0.3, 0.0, -0.1], dtype=np.float32)
+    ref = env.step(a)
+    for c in copies:
+        got = c.step(a)
+        assert np.array_equal(got[0], ref[0]) and got[1] == ref[1]
+        assert got[4]["dv_total_mps"] == ref[4]["dv_total_mps"]
+    vec = GeoSKVectorEnv(num_envs=8, episode_days=1.0)  # 8 satellites: the threaded path, with its pool
+    vec.reset(seed=1)
+    twin = pickle.loads(pickle.dumps(vec))
+    acts = np.full((8, 3), 0.2, dtype=np.float32)
+    assert np.array_equal(vec.step(acts)[0], twin.step(acts)[0])
