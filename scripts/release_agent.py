@@ -9,18 +9,35 @@ evaluated with), ``config.yaml`` (the resolved training config), ``train_metrics
 training curve (``training_curve.png``: mean episode reward in training and on the held-out scenarios, ΔV per
 episode, share of episodes ended by a window exit, against env steps) and writes a ``README.md`` with the command
 that produced the run. ``python evaluate.py --policy <name>`` then finds the agent by name.
+
+A release never overwrites or shadows by accident: an existing release of that name is refused unless ``--force``,
+which moves the old one to ``agents/released/.replaced/<name>-<UTC time>/`` (recoverable; ignored by git and by the
+registry); a name must be a plain lower-case word (``[a-z0-9][a-z0-9_-]*``: nothing that leaves
+``agents/released/``) and no baseline's name (``lqr`` would make ``evaluate.py --policy lqr`` fly the agent). The
+run folder is checked before anything is copied: the files above exist and the agent loads (its ``config.yaml``
+through the strict reader of training configs, its model and normalizer). The copy is written into a staging folder
+and renamed into place. Errors: exit 2 with the value named, nothing written.
 """
 from __future__ import annotations
 
 import argparse
 import csv
 import json
+import re
 import shutil
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # run as a script from a checkout
+
+from agents.benchmark.registry import baseline_names  # noqa: E402
+from agents.rl.policy import load_rl_policy  # noqa: E402
 RELEASED = ROOT / "agents" / "released"
+NAME_RE = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
+REPLACED = ".replaced"  # where --force keeps the release it replaces
 FILES = ("best_model.zip", "best_vecnormalize.pkl", "config.yaml", "train_metrics.json", "progress.csv")
 
 
@@ -68,6 +85,8 @@ def main(argv=None) -> int:
     p.add_argument("name", nargs="?")
     p.add_argument("--command", default=None, help="the train.py command that produced the run")
     p.add_argument("--plot-only", action="store_true")
+    p.add_argument("--force", action="store_true", help="replace an existing release (the old one is kept in "
+                                                        f"agents/released/{REPLACED}/)")
     a = p.parse_args(argv)
     if not (a.run_dir / "progress.csv").is_file():
         print(f"release_agent.py: error: {a.run_dir} is not a finished train.py run (no progress.csv)", file=sys.stderr)
@@ -77,12 +96,30 @@ def main(argv=None) -> int:
         return 0
     if not a.name:
         p.error("name is required unless --plot-only")
-    missing = [f for f in FILES if not (a.run_dir / f).is_file()]
-    if missing:
-        print(f"release_agent.py: error: {a.run_dir} lacks {', '.join(missing)}", file=sys.stderr)
+    try:
+        check_release(a.run_dir, a.name, a.force)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"release_agent.py: error: {exc} (nothing written)", file=sys.stderr)
         return 2
-    dest = RELEASED / a.name
-    dest.mkdir(parents=True, exist_ok=True)
+    final = RELEASED / a.name
+    RELEASED.mkdir(parents=True, exist_ok=True)
+    dest = Path(tempfile.mkdtemp(prefix=f".staging-{a.name}-", dir=RELEASED))
+    try:
+        _write_release(a, dest)
+    except BaseException:
+        shutil.rmtree(dest, ignore_errors=True)  # nothing half-written is left beside the releases
+        raise
+    if final.exists():  # --force (check_release refused it otherwise): keep the old release recoverable
+        keep = RELEASED / REPLACED / f"{a.name}-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
+        keep.parent.mkdir(exist_ok=True)
+        final.rename(keep)
+        print(f"moved the previous release {final} to {keep}")
+    dest.rename(final)
+    print(f"released {a.run_dir} as {final}")
+    return 0
+
+
+def _write_release(a: argparse.Namespace, dest: Path) -> None:
     for f in FILES:
         shutil.copy2(a.run_dir / f, dest / f)
     plot_training_curve(a.run_dir, dest / "training_curve.png")
@@ -99,8 +136,23 @@ def main(argv=None) -> int:
         "`progress.csv` (the training log) and `training_curve.png`.\n\n"
         f"Evaluate: `python evaluate.py --policy {a.name},tpm-case2b,lqr`. Its one-year report is in "
         "`docs/reports/year/report.md`.\n")
-    print(f"released {a.run_dir} as {dest}")
-    return 0
+
+
+def check_release(run_dir: Path, name: str, force: bool) -> None:
+    """ValueError naming what is wrong with releasing ``run_dir`` as ``name`` (module docstring)."""
+    if not NAME_RE.match(name or ""):
+        raise ValueError(f"release name {name!r} must match {NAME_RE.pattern} (a plain word: it names the folder "
+                         "agents/released/<name>/ and the policy evaluate.py flies)")
+    if name in baseline_names():
+        raise ValueError(f"release name {name!r} is a baseline's: evaluate.py --policy {name} flies the baseline; "
+                         "choose another name")
+    if (RELEASED / name).exists() and not force:
+        raise ValueError(f"a release {name!r} exists ({RELEASED / name}): give --force to replace it (the old one "
+                         f"is moved to {RELEASED / REPLACED}/)")
+    missing = [f for f in FILES if not (run_dir / f).is_file()]
+    if missing:
+        raise ValueError(f"{run_dir} lacks {', '.join(missing)}")
+    load_rl_policy(run_dir, which="best")  # the strict config reader, the model and its normalizer
 
 
 if __name__ == "__main__":

@@ -171,7 +171,7 @@ def released_agents() -> list[str]:
     """Every released agent (``agents/released/<name>/`` with a ``config.yaml``), by name."""
     if not RELEASED.is_dir():
         return []
-    return sorted(p.name for p in RELEASED.iterdir() if (p / "config.yaml").is_file())
+    return sorted(p.name for p in RELEASED.iterdir() if (p / "config.yaml").is_file() and not p.name.startswith("."))
 
 
 # Baselines that take no ``+nav`` suffix: ``mpc`` already runs behind the filter, ``oracle`` reads the true state.

@@ -82,6 +82,12 @@ from geosk_env.config import GeoSKConfig, dataclass_from_mapping
 from geosk_env.dynamics.propagator import SPACECRAFT_PRESETS
 from geosk_env.observe import OBS_DIM, OBS_SUN
 
+# How an agent's actions are played: it flies with the values of its training (recorded as the run's policy_env)
+AGENT_ACTION_KEYS = ("action_mode", "action_frame")
+# What a scenario must share with the training because it changes what an action (thrust for how long) or an
+# observation means; anything else (station, epoch, spacecraft, window, force model, noise, length) is the scenario's
+TRAINING_MATCH_KEYS = ("control_interval_s",)
+
 SOLAR_DAY_S = 86400.0  # ψ = l − α☉ of a geostationary satellite turns once per solar day
 
 

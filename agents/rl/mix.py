@@ -23,7 +23,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from .policy import AGENT_ACTION_KEYS, TRAINING_MATCH_KEYS
+from .act import AGENT_ACTION_KEYS, TRAINING_MATCH_KEYS
 
 FIXED_KEYS = AGENT_ACTION_KEYS + TRAINING_MATCH_KEYS
 

@@ -34,15 +34,11 @@ from geosk_env.config import GeoSKConfig
 from geosk_env.observe import OBS_DIM
 
 from ..policies.base import Policy
-from .act import ActConfig
+from .act import AGENT_ACTION_KEYS, TRAINING_MATCH_KEYS, ActConfig
+from .config import RunConfig
 from .obs import ObsConfig, ObsPipeline
 
 ALGO_CLASSES: dict[str, type] = {"ppo": PPO, "sac": SAC}
-# How the agent's actions are played: it flies with the values of its training (recorded as the run's policy_env)
-AGENT_ACTION_KEYS = ("action_mode", "action_frame")
-# What a scenario must share with the training because it changes what an action (thrust for how long) or an
-# observation means; anything else (station, epoch, spacecraft, window, force model, noise, length) is the scenario's
-TRAINING_MATCH_KEYS = ("control_interval_s",)
 MODEL_FILES = {"best": "best_model.zip", "final": "model.zip"}
 
 
@@ -223,22 +219,37 @@ def normalizer_path(model_path: Path, run_dir: Path) -> Path | None:
     return next((c for c in candidates if c.is_file()), None)
 
 
+def read_run_config(run_dir: Path) -> dict[str, Any]:
+    """A run folder's ``config.yaml``, checked by the one strict reader of training configs
+    (:meth:`agents.rl.config.RunConfig.from_dict`, the check ``train.py --config`` makes): an unknown or misspelt
+    section or key is a ValueError naming the file, never ignored (an ignored ``actt:`` would fly another action
+    pipeline). Returns the raw mapping."""
+    p = run_dir / "config.yaml"
+    if not p.is_file():
+        raise FileNotFoundError(f"no config.yaml in the run folder {run_dir}")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{p}: not valid YAML: {exc}") from None
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{p}: a run config must hold a mapping of sections")
+    try:
+        RunConfig.from_dict(data)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{p}: {exc}") from None
+    return dict(data)
+
+
 def read_run_act(run_dir: Path) -> ActConfig:
     """The ``act:`` section of a run's ``config.yaml`` (runs from before it existed: the identity)."""
-    p = run_dir / "config.yaml"
-    data = yaml.safe_load(p.read_text()) or {}
-    try:
-        return ActConfig.from_dict((data.get("act") if isinstance(data, Mapping) else None) or {})
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"{p}: act: {exc}") from None
+    data = read_run_config(run_dir)
+    return ActConfig.from_dict(data.get("act") or {})
 
 
 def read_run_sections(run_dir: Path) -> tuple[GeoSKConfig, ObsConfig, dict[str, Any]]:
     """The env config, obs config and algo mapping of a run's ``config.yaml`` (errors name the file)."""
+    data = read_run_config(run_dir)
     p = run_dir / "config.yaml"
-    data = yaml.safe_load(p.read_text()) or {}
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{p}: a run config must hold a mapping of sections")
     try:
         env = GeoSKConfig.from_dict(data.get("env") or {})
         obs = ObsConfig.from_dict(data.get("obs") or {})
@@ -278,12 +289,19 @@ def load_rl_policy(path: str | Path, which: str = "auto", env: Any = None, devic
     name = algo.get("name", "")
     if name not in ALGO_CLASSES:
         raise ValueError(f"{run_dir / 'config.yaml'}: unknown algo name {name!r}; valid: {sorted(ALGO_CLASSES)}")
-    model = ALGO_CLASSES[name].load(str(model_path), device=device)
+    try:
+        model = ALGO_CLASSES[name].load(str(model_path), device=device)
+    except Exception as exc:  # a truncated or foreign zip: SB3 raises whatever its reader meets
+        raise ValueError(f"{model_path}: not a loadable {name.upper()} model ({type(exc).__name__}: {exc})") from None
     norm_file = normalizer_path(model_path, run_dir)
     normalizer = None
     if norm_file is not None:
-        with open(norm_file, "rb") as fh:
-            normalizer = pickle.load(fh)  # VecNormalize without its venv: only normalize_obs is used
+        try:
+            with open(norm_file, "rb") as fh:
+                normalizer = pickle.load(fh)  # VecNormalize without its venv: only normalize_obs is used
+        except Exception as exc:
+            raise ValueError(f"{norm_file}: not a loadable observation normalizer ({type(exc).__name__}: "
+                             f"{exc})") from None
         if not getattr(normalizer, "norm_obs", True):
             normalizer = None
     policy = RLPolicy(model, env_cfg, obs_cfg, normalizer, name=label, algo=name, training_env_config=train_cfg,
