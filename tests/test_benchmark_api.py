@@ -237,3 +237,22 @@ def test_a_two_day_report_carries_the_label_and_its_own_limit(tmp_path):
     md = (out / "report.md").read_text()
     assert md.splitlines()[2].startswith("**Not a benchmark result: one scenario")
     assert textwrap.shorten(f"episode bound {pl['episode_bound_mps_per_year']:.1f} m/s/yr", 200) in md
+
+
+def test_an_output_folder_is_claimed_by_one_evaluation(tmp_path, capsys):
+    """A second writer into the same --out is refused at once (exit 2, the holder's pid named), nothing written; a
+    claim that created the folder and wrote nothing removes it again."""
+    import os
+
+    from agents.benchmark.staging import LOCK_NAME, OutputLock
+
+    out = tmp_path / "shared"
+    with OutputLock(out):
+        for args in (["--policy", "lqr", "--days", "0.1", "--seeds", "0"],
+                     ["--scenario", "test-143e-2034", "--policy", "lqr", "--days", "0.1", "--seeds", "0"]):
+            assert evaluate_main(args + ["--quiet", "--out", str(out)]) == 2
+            assert f"another evaluation (pid {os.getpid()}) is writing into {out}" in capsys.readouterr().err
+        assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME]
+    assert not out.exists()
+    assert evaluate_main(["--policy", "lqr", "--days", "0.1", "--seeds", "0", "--quiet", "--no-traces",
+                          "--out", str(out)]) == 0  # free again

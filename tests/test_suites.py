@@ -377,6 +377,7 @@ def test_suite_failure_keeps_finished_scenarios_and_no_staging(tmp_path, monkeyp
     assert not list(out.rglob(".staging-*"))
     board = lb.build_leaderboard(out)
     assert board["partial"] == ["test-75e-2029"]
+    assert "**Partial run**: no results for test-75e-2029" in (out / "report.md").read_text()  # the page says so
     assert [e["policy"] for e in board["scenario_boards"]["test-75e-2029"]] == ["lqr"]
     assert board["scenario_boards"]["test-75e-2029"][0]["n_runs"] == 0
 

@@ -42,7 +42,7 @@ from .protocol import scenario_label, suite_label
 from .registry import resolve_policy
 from .results import BenchmarkResult
 from .runner import DAY_S, evaluate_policies, progress_line, run_tasks
-from .staging import StagedOutput
+from .staging import OutputLock, StagedOutput
 from .suites import (DEFAULT_JOB_COST_S, JOB_COST_S, SCENARIO_DIR, Scenario, Suite, check_policy_names, load_suite,
                      named_scenarios, off_scenario)
 
@@ -88,7 +88,7 @@ def evaluate_scenario(policies: Sequence[PolicyRef | str], seeds: Sequence[int],
         resolve_policy(r, short)  # every policy resolves before anything is created on disk
         if workers > 1 or backend == "ray":
             check_picklable(r)
-    with StagedOutput(out) as stage:
+    with OutputLock(out), StagedOutput(out) as stage:
         trace_dir = None
         if traces:
             trace_dir = stage.path / "traces"
@@ -127,6 +127,16 @@ def _refuse_overwriting_a_benchmark(out: Path, is_benchmark: bool) -> None:
     if suite_label(old)[0] and old.get("done") == [s["name"] for s in old.get("scenarios", [])]:
         raise ValueError(f"{out} holds a benchmark result (suite {old.get('suite')!r}, seeds {old.get('seeds')}); "
                          "this run is not one: write it to another --out")
+
+
+def _page_of_a_partial_run(out: Path, record: Mapping[str, Any], report: bool) -> None:
+    """After an interruption or a failure: if this run wrote any scenario, the suite page says what it holds (a
+    partial run), so that no page of an earlier run stands beside the new index."""
+    if (out / SUITE_INDEX).is_file() and record.get("finished_s"):
+        try:
+            write_suite_page(out, scenarios=False, plot=report)
+        except (ValueError, OSError, KeyError):
+            pass
 
 
 def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence[int], out: Path, *,
@@ -189,7 +199,15 @@ def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence
         if not quiet:
             print(f"== {suite.name}: {scn.name} ({scn.summary(length(scn))}): {len(fit)} policies x {len(seeds)} seeds"
                   + (f"; not run: {', '.join(skip)}" if skip else ""), file=sys.stderr, flush=True)
-    out.mkdir(parents=True, exist_ok=True)
+    with OutputLock(out):
+        return _run_suite_claimed(suite, plan, refs, seeds, out, record, label, length, workers=workers,
+                                  traces=traces, report=report, quiet=quiet, backend=backend, address=address)
+
+
+def _run_suite_claimed(suite: Suite, plan: list, refs: list[PolicyRef], seeds: Sequence[int], out: Path,
+                       record: dict[str, Any], label: str, length: Any, *, workers: int, traces: bool, report: bool,
+                       quiet: bool, backend: str, address: str | None) -> int:
+    """:func:`run_suite` once every refusal is known and ``out`` is claimed."""
     old_done = []
     if (out / SUITE_INDEX).is_file():  # an earlier record stays until this run has results to index
         try:
@@ -265,10 +283,12 @@ def run_suite(suite: Suite, policies: Sequence[PolicyRef | str], seeds: Sequence
 
             run_tasks(tasks, workers, on_result, backend=backend, address=address)
     except KeyboardInterrupt:
+        _page_of_a_partial_run(out, record, report)
         print(f"evaluate.py: interrupted: the worker processes were stopped; the scenarios written so far are in "
               f"{out} ({SUITE_INDEX} lists them), the others were not touched", file=sys.stderr)
         return 130
     except (ValueError, OSError) as e:  # ConnectionError (a Ray address that does not answer) is an OSError
+        _page_of_a_partial_run(out, record, report)
         print(f"evaluate.py: error: {e} (the scenarios written before it are listed in {out / SUITE_INDEX})",
               file=sys.stderr)
         return 2
@@ -389,7 +409,8 @@ def merge(folders: Sequence[str | Path], out: str | Path) -> BenchmarkResult:
         raise ValueError("merge needs at least two folders")
     suites = [(f / SUITE_INDEX).is_file() for f in folders]
     if not any(suites):
-        _merge_scenario(folders, out)
+        with OutputLock(out):
+            _merge_scenario(folders, out)
         return BenchmarkResult.from_folder(out)
     if not all(suites):
         raise ValueError("cannot merge suite folders with single-scenario folders: "
@@ -414,15 +435,16 @@ def merge(folders: Sequence[str | Path], out: str | Path) -> BenchmarkResult:
     dup = sorted({p for p in policies if sum(p in r["policies"] for r in recs) > 1})
     if dup:
         raise ValueError(f"policy(ies) {dup} appear in more than one folder")
-    out.mkdir(parents=True, exist_ok=True)
-    for n in names:
-        _merge_scenario([f / n for f in folders], out / n)
-    record = {**r0, "policies": policies, "command": "\n".join(r.get("command", "") for r in recs),
-              "not_run": {n: {k: v for r in recs for k, v in r.get("not_run", {}).get(n, {}).items()} for n in names},
-              "done": names, "merged_from": [str(f) for f in folders],
-              "left_out_of_default": {k: v for k, v in r0.get("left_out_of_default", {}).items()
-                                      if k not in policies}}
-    record["benchmark_result"], record["label"] = suite_label(record)
-    _write_record(out, record)
-    write_suite_page(out, scenarios=True)
+    with OutputLock(out):
+        for n in names:
+            _merge_scenario([f / n for f in folders], out / n)
+        record = {**r0, "policies": policies, "command": "\n".join(r.get("command", "") for r in recs),
+                  "not_run": {n: {k: v for r in recs for k, v in r.get("not_run", {}).get(n, {}).items()}
+                              for n in names},
+                  "done": names, "merged_from": [str(f) for f in folders],
+                  "left_out_of_default": {k: v for k, v in r0.get("left_out_of_default", {}).items()
+                                          if k not in policies}}
+        record["benchmark_result"], record["label"] = suite_label(record)
+        _write_record(out, record)
+        write_suite_page(out, scenarios=True)
     return BenchmarkResult.from_folder(out)

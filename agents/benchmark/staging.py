@@ -108,3 +108,55 @@ class StagedOutput:
         self.committed = True
         shutil.rmtree(old, ignore_errors=True)
         self.discard()
+
+
+LOCK_NAME = ".geosk.lock"
+
+
+class OutputLock:
+    """An exclusive claim on an output folder for one evaluation (``fcntl.flock`` on ``out/.geosk.lock``): a second
+    evaluation writing into the same folder is refused at once with a ValueError naming the folder and the holder's
+    pid, instead of both writing a mixed folder. The lock ends with the process (a killed run leaves no stale claim);
+    a folder this claim created is removed again if nothing else was written into it."""
+
+    def __init__(self, out: Path):
+        import fcntl
+
+        self.out = Path(out)
+        if self.out.exists() and not self.out.is_dir():
+            raise ValueError(f"--out {self.out} exists and is not a folder")
+        self.created = not self.out.exists()
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.path = self.out / LOCK_NAME
+        self._fh = open(self.path, "a+")
+        try:
+            fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.seek(0)
+            holder = self._fh.read().strip() or "?"
+            self._fh.close()
+            raise ValueError(f"another evaluation (pid {holder}) is writing into {self.out}; wait for it to end or "
+                             "choose another --out") from None
+        self._fh.seek(0)
+        self._fh.truncate()
+        self._fh.write(str(os.getpid()))
+        self._fh.flush()
+
+    def __enter__(self) -> "OutputLock":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def release(self) -> None:
+        if self._fh.closed:
+            return
+        if self.created and {p.name for p in self.out.iterdir()} <= {LOCK_NAME}:
+            self.path.unlink(missing_ok=True)  # nothing but the claim: leave no folder behind
+            self._fh.close()
+            try:
+                self.out.rmdir()
+            except OSError:
+                pass
+            return
+        self._fh.close()  # closing releases the flock; the file stays (unlinking it would race a new claim)
