@@ -256,3 +256,24 @@ def test_an_output_folder_is_claimed_by_one_evaluation(tmp_path, capsys):
     assert not out.exists()
     assert evaluate_main(["--policy", "lqr", "--days", "0.1", "--seeds", "0", "--quiet", "--no-traces",
                           "--out", str(out)]) == 0  # free again
+
+
+@pytest.mark.parametrize("seeds, msg", [
+    ("5-2", "seed range '5-2' is empty: its start 5 is after its end 2"),
+    ("-1", "seed -1 is outside [0, 4294967295]"),
+    ("4294967296", "seed 4294967296 is outside [0, 4294967295]"),
+    ("0-4000000000", "holds 4000000001 seeds; at most 10000"),
+    ("1,x", "not a seed or a range of seeds: 'x'"),
+])
+def test_seeds_in_gymnasiums_range_and_bounded(tmp_path, capsys, seeds, msg):
+    with pytest.raises(SystemExit) as e:
+        evaluate_main(["--policy", "lqr", "--days", "0.1", "--seeds", seeds, "--out", str(tmp_path / "o")])
+    assert e.value.code == 2 and msg in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_api_checks_seeds_too(tmp_path):
+    for bad, msg in (([1.5], "must be an integer"), ([-3], "outside"), ([], "no seeds"), ([True], "integer")):
+        with pytest.raises(ValueError, match=msg):
+            evaluate("lqr", seeds=bad, days=0.1, out=tmp_path / "o")
+    assert not (tmp_path / "o").exists()

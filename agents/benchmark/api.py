@@ -34,7 +34,7 @@ from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.ideal_dv import scenario_yardstick
 
 from .episodes import evaluation_config
-from .jobs import check_unique, run_job, trace_file_name
+from .jobs import check_seeds, check_unique, run_job, trace_file_name
 from .metrics import summarize
 from .pages import suite_scenario_title, write_report, write_suite_page
 from .policyref import PolicyRef, check_picklable, policy_ref
@@ -327,9 +327,7 @@ def evaluate(policy: Any, *, suite: str | Path | None = None, scenarios: Sequenc
     if name is not None and len(items) != 1:
         raise ValueError("name= labels one policy; give PolicyRef(name, ...) or policy_ref(p, name) for several")
     refs = _unique_names([policy_ref(p, name) for p in items])
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise ValueError("no seeds given")
+    seeds = check_seeds(list(seeds))
     if days is not None and not (float(days) > 0.0):
         raise ValueError(f"days must be > 0, got {days!r}")
     if suite is not None and scenarios is not None:

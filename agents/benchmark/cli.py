@@ -54,23 +54,42 @@ from geosk_env.resources import resolve_config_path
 
 from .api import evaluate_scenario, merge, run_suite
 from .episodes import evaluation_config
-from .jobs import check_unique
+from .jobs import MAX_SEEDS, check_seeds, check_unique
 from .pages import write_report, write_suite_page
 from .registry import released_agents
 from .suites import left_out_by_default, load_suite, named_scenarios
 
 
 def _int_list(text: str) -> list[int]:
-    out = []
+    """Noise seeds: ``0,1,2``, ``0-4`` or both; each in [0, 2**32 - 1], at most 10 000 of them."""
+    out: list[int] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
             continue
-        if "-" in part[1:]:
-            a, b = part.split("-", 1)
-            out.extend(range(int(a), int(b) + 1))
-        else:
-            out.append(int(part))
+        try:
+            if "-" in part[1:]:
+                a_text, b_text = part.split("-", 1) if not part.startswith("-") else ("-" + part[1:].split("-", 1)[0],
+                                                                                     part[1:].split("-", 1)[1])
+                a, b = int(a_text), int(b_text)
+                if a > b:
+                    raise argparse.ArgumentTypeError(f"seed range {part!r} is empty: its start {a} is after its "
+                                                     f"end {b}")
+                vals = [a, b]
+                if b - a + 1 > MAX_SEEDS:
+                    raise argparse.ArgumentTypeError(f"seed range {part!r} holds {b - a + 1} seeds; at most "
+                                                     f"{MAX_SEEDS}")
+            else:
+                vals = [int(part)]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a seed or a range of seeds: {part!r}") from None
+        try:
+            check_seeds(vals)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        out.extend(range(vals[0], vals[-1] + 1))
+        if len(out) > MAX_SEEDS:
+            raise argparse.ArgumentTypeError(f"more than {MAX_SEEDS} seeds in {text!r}")
     if not out:
         raise argparse.ArgumentTypeError(f"no seeds in {text!r}")
     return out

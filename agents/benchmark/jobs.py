@@ -10,6 +10,7 @@ file, ``policy_sha256`` (of the files that define it).
 from __future__ import annotations
 
 import hashlib
+import numbers
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -26,6 +27,27 @@ def trace_file_name(name: str, seed: int) -> str:
     """The trace file of a (policy, seed) run in ``traces/`` (path separators and colons of a name become ``_``)."""
     safe = name.replace("/", "_").replace("\\", "_").replace(":", "_")
     return f"{safe}_seed{seed}.npz"
+
+
+MAX_SEED = 2**32 - 1  # Gymnasium's and NumPy's seed range (SB3's too)
+MAX_SEEDS = 10_000    # bounded: "0-4000000000" would allocate billions of jobs
+
+
+def check_seeds(seeds: Sequence[Any]) -> list[int]:
+    """The noise seeds as ints; ValueError naming one that is not an integer in [0, 2**32 - 1], or too many."""
+    out = []
+    for s in seeds:
+        integral = isinstance(s, numbers.Integral) or (isinstance(s, float) and s.is_integer())
+        if isinstance(s, bool) or not integral:
+            raise ValueError(f"a seed must be an integer, got {s!r}")
+        if not 0 <= int(s) <= MAX_SEED:
+            raise ValueError(f"seed {int(s)} is outside [0, {MAX_SEED}] (Gymnasium's seed range)")
+        out.append(int(s))
+    if not out:
+        raise ValueError("no seeds given")
+    if len(out) > MAX_SEEDS:
+        raise ValueError(f"{len(out)} seeds; at most {MAX_SEEDS}")
+    return out
 
 
 def check_unique(names: Sequence[str], seeds: Sequence[int]) -> None:
