@@ -177,3 +177,39 @@ def test_trial_env_threads_follow_cpus_per_trial():
                          env={**os.environ, "PYTHONPATH": str(repo)})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "1"
+
+
+def test_a_trials_status_comes_from_its_run_folder(tmp_path):
+    """Tune may call a trial done whose training never finished: the run folder's train_metrics.json decides."""
+    import json
+
+    from agents.rl.tune import reconcile_status
+
+    run = tmp_path / "t1"
+    assert reconcile_status("complete", str(run)) == "error"  # no run folder at all
+    run.mkdir()
+    (run / "train_metrics.json").write_text(json.dumps({"status": "running"}))
+    assert reconcile_status("complete", str(run)) == "interrupted"
+    (run / "train_metrics.json").write_text(json.dumps({"status": "complete"}))
+    assert reconcile_status("complete", str(run)) == "error"  # said complete, but no model
+    (run / "model.zip").write_bytes(b"zip")
+    assert reconcile_status("complete", str(run)) == "complete"
+    assert reconcile_status("stopped", str(run)) == "stopped" and reconcile_status("error", str(run)) == "error"
+
+
+def test_a_sweep_whose_every_trial_failed_exits_non_zero_without_best_yaml(tmp_path, capsys, monkeypatch):
+    import agents.rl.tune as tune_mod
+
+    def rows(spec, out, **kw):
+        r = [{"train.seed": s, "trial_id": f"t{s}", "status": "error", "best_score": None,
+              "best_dv_mps_per_year": None, "best_timesteps": None, "run_dir": ""} for s in (0, 1)]
+        out.mkdir(parents=True)
+        tune_mod.write_results(r, spec, out)
+        return r
+
+    monkeypatch.setattr(tune_mod, "init_ray", lambda *a, **k: None)
+    monkeypatch.setattr(tune_mod, "run_sweep", rows)
+    out = tmp_path / "sweep"
+    assert main(["--seeds", "0-1", "--config", "ppo.yaml", "--out", str(out), "--quiet"]) == 1
+    assert "every trial failed (2 of 2)" in capsys.readouterr().err
+    assert not (out / "best.yaml").exists()

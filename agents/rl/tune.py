@@ -39,7 +39,7 @@ import socket
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
@@ -47,6 +47,7 @@ import yaml
 from geosk_env.resources import resolve_config_path
 
 from .config import SMOKE, SMOKE_ALGO, RunConfig, deep_merge, parse_set, read_yaml_mapping
+from .runs import RunFolder
 
 SECONDS_PER_YEAR = 365.25 * 86400.0
 METRIC = "best_score"       # what ASHA and Optuna maximise: the best held-out mean return so far (best_model.zip)
@@ -342,7 +343,6 @@ def run_trial(config: dict[str, Any], base: dict[str, Any], runs_dir: str, cpus:
     from ray import tune
 
     limit_env_threads(cpus)
-    from .runs import RunFolder
     from .train import find_resumable_checkpoint, train
 
     cfg = trial_config(base, config)
@@ -447,9 +447,25 @@ def result_rows(grid, spec: SweepSpec, out: Path) -> list[dict[str, Any]]:
                 row["status"] = "stopped"  # ASHA stopped it early (or its last evaluation came before the end)
         if trial is not None and trial.status not in ("TERMINATED", "ERROR"):
             row["status"] = "interrupted"  # still pending or running when the sweep was stopped: --resume runs it
+        row["status"] = reconcile_status(row["status"], row["run_dir"])
         rows.append(row)
     rows.sort(key=lambda r: -math.inf if r["best_score"] is None else r["best_score"], reverse=True)
     return rows
+
+
+def reconcile_status(tune_status: str, run_dir: str) -> str:
+    """A trial's status, checked against its run folder (``train_metrics.json``, written by train.py itself): Tune
+    may call a trial done whose training never finished (a Ctrl-C that Tune caught, a worker that died). A trial
+    Tune calls complete is ``interrupted`` if its run says running or interrupted, ``error`` if it has no model."""
+    if tune_status != "complete" or not run_dir:
+        return tune_status
+    folder = RunFolder(Path(run_dir))
+    status = folder.read_metrics().get("status")
+    if status == "complete" and (folder.path / "model.zip").is_file():
+        return "complete"
+    if status in ("running", "interrupted"):
+        return "interrupted"
+    return "error"
 
 
 def write_results(rows: list[dict[str, Any]], spec: SweepSpec, out: Path) -> None:
@@ -458,7 +474,9 @@ def write_results(rows: list[dict[str, Any]], spec: SweepSpec, out: Path) -> Non
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-    best = next((r for r in rows if r["best_score"] is not None and r["run_dir"]), None)
+    # best.yaml only from a trial that trained to its end (or that ASHA stopped on its score), never an error
+    best = next((r for r in rows if r["best_score"] is not None and r["run_dir"]
+                 and r["status"] in ("complete", "stopped")), None)
     if best is not None and not spec.seeds:
         src = Path(best["run_dir"]) / "config.yaml"
         if src.is_file():
@@ -584,6 +602,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if any(r["status"] == "interrupted" for r in rows) or len(rows) < spec.num_trials:
         print(f"[tune] interrupted: continue with python tune.py --resume {out}", file=sys.stderr)
         return 130
+    if not rows or all(r["status"] == "error" for r in rows):
+        print(f"tune.py: error: every trial failed ({len(rows)} of {spec.num_trials}); the errors are in "
+              f"{Path(out) / EXPERIMENT} (each trial's error.txt); no best.yaml written", file=sys.stderr)
+        return 1
     if spec.seeds:
         s = seed_summary(rows)
         (Path(out) / "seeds_summary.yaml").write_text(yaml.safe_dump(s, sort_keys=False))
