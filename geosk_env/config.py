@@ -32,7 +32,10 @@ def config_from_yaml(cls, path: str | Path, what: str):
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"{what} file not found: {p}")
-    data = yaml.safe_load(p.read_text()) or {}
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:  # a traceback from the parser is no message for a user
+        raise ValueError(f"{p}: not valid YAML: {' '.join(str(exc).split())}") from None
     if not isinstance(data, Mapping):
         raise ValueError(f"{p}: a config file must hold a mapping of keys, got {type(data).__name__}")
     try:

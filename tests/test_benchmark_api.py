@@ -163,11 +163,16 @@ def test_merge_puts_a_user_run_beside_a_suite_run(tmp_path, user_module):
     (["--policy", "geosk_test_userpol:Broken"],
      "policy 'geosk_test_userpol:Broken' failed in predict() at step 0 (day 0.00): ZeroDivisionError: my bug"),
     (["--policy", "geosk_test_userpol:NaNs"], "nan"),
+    (["--config", "BADYAML"], "not valid YAML"),
+    (["--scenario", "BADYAML"], "not valid YAML"),
+    (["--suite", "BADYAML"], "not valid YAML"),
 ])
 def test_bad_user_input_is_named_exit_2_nothing_written(tmp_path, user_module, args, msg):
     bad = tmp_path / "bad.yaml"
     bad.write_text("stationlon_deg: 10.0\n")
-    args = [str(bad) if a == "BADSCEN" else a for a in args]
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("episode_days: [1\n")
+    args = [str(bad) if a == "BADSCEN" else str(broken) if a == "BADYAML" else a for a in args]
     out = tmp_path / "o"
     r = subprocess.run([sys.executable, str(REPO / "evaluate.py"), "--days", "0.1", "--seeds", "0", "--out", str(out),
                         *args], capture_output=True, text=True, timeout=300)

@@ -159,7 +159,7 @@ def _read_suites_file(path: Path) -> dict[str, Any]:
     try:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML: {exc}") from None
+        raise ValueError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
     if not isinstance(raw, Mapping):
         raise ValueError(f"{path}: must map suite names to {{description, scenarios}}, got {type(raw).__name__}")
     return dict(raw)
