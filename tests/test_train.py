@@ -395,3 +395,22 @@ def test_existing_run_and_resume_rules(ppo_run: Path, capsys):
     # --name + --resume (no value) finds the same folder
     assert main(["--resume", "--runs-dir", runs, "--name", name, "--print-config"]) == 0
     assert "total_timesteps: 2048" in capsys.readouterr().out
+
+
+def test_segments_cover_every_step_when_a_record_was_lost(tmp_path: Path):
+    """A session killed after its checkpoint but before its metrics record (the race that made the kill-and-resume
+    test flaky): the resumed run's segments still start at 0, the lost one marked."""
+    run = tmp_path / "ppo"
+    res = run_cli("--smoke", "--set", "train.total_timesteps=2048", "--set", "train.progress_bar=false",
+                  "--runs-dir", str(tmp_path), "--name", "ppo")
+    assert res.returncode == 0, res.stdout + res.stderr
+    m = metrics(run)
+    m["segments"], m["status"] = [], "running"  # as if killed before the first record
+    (run / "train_metrics.json").write_text(json.dumps(m))
+    (run / "model.zip").unlink()
+    ck = max(int(p.name.split("_")[-2]) for p in (run / "checkpoints").glob("rl_model_*_steps.zip"))
+    res = run_cli("--resume", str(run), "--set", "train.total_timesteps=4096", "--set", "train.progress_bar=false")
+    assert res.returncode == 0, res.stdout + res.stderr
+    seg = metrics(run)["segments"]
+    assert [(s["start_timesteps"], s.get("lost", False)) for s in seg] == [(0, True), (ck, False)]
+    assert seg[0]["end_timesteps"] == ck

@@ -269,6 +269,10 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
     # earlier sessions, cut at the checkpoint this one continues from (a killed session ran past it for nothing)
     segments = [dict(s, end_timesteps=min(s.get("end_timesteps", start), start))
                 for s in previous.get("segments", []) if s.get("start_timesteps", 0) < start]
+    covered = max((s["end_timesteps"] for s in segments), default=0)
+    if start > covered:  # a session killed between its checkpoint and its metrics record: keep the span it
+        # trained (its wall time is unknown: 0, "lost"), so that the segments still cover every step from 0
+        segments.append({"start_timesteps": covered, "end_timesteps": start, "wall_time_s": 0.0, "lost": True})
     wall0 = time.time()
 
     def metrics(status: str) -> dict[str, Any]:
