@@ -282,3 +282,20 @@ def test_the_api_checks_seeds_too(tmp_path):
         with pytest.raises(ValueError, match=msg):
             evaluate("lqr", seeds=bad, days=0.1, out=tmp_path / "o")
     assert not (tmp_path / "o").exists()
+
+
+def test_a_run_that_runs_out_of_propellant_is_marked_and_not_ranked(tmp_path):
+    """End to end: 10 g of propellant, 2 days: lqr spends it on day 0 and its episode terminates; the leaderboard
+    marks it 'ended early' and ranks only the policy that flew the whole span (none, the uncontrolled drift)."""
+    scen = tmp_path / "dry.yaml"
+    scen.write_text("episode_days: 2.0\nspacecraft: {mass_kg: 4500.0, area_m2: 100.0, cr: 1.3, thrust_n: 0.075, "
+                    "isp_s: 1544.0, propellant_kg: 0.01}\n")
+    res = evaluate(["lqr", "none"], scenarios=[scen], seeds=[0], out=tmp_path / "o", traces=False, report=False)
+    lqr = res.runs("lqr")[0]
+    assert not lqr.complete and lqr.days_flown < 1.0 and lqr.metrics["propellant_kg"] == pytest.approx(0.01, abs=1e-6)
+    row = res.row("lqr")
+    assert row.rank is None and row.status == "ended early on 1 of 1 scenarios: dry"
+    board = json.loads((tmp_path / "o" / "leaderboard.json").read_text())
+    entry = next(e for e in board["scenario_boards"]["dry"] if e["policy"] == "lqr")
+    assert entry["status"].startswith("ended early: seed 0 at day 0.")
+    assert [(e.policy, e.rank) for e in res.leaderboard] == [("none", 1), ("lqr", None)]

@@ -79,7 +79,7 @@ def _deoverlap(fig, ax, anns) -> None:
         placed.append(ann.get_window_extent(renderer))
 
 
-def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner=None):
+def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner=None, bound_mean=False):
     """Draw the points of a Pareto panel (see :func:`pareto_figure`); returns the point labels (to de-overlap).
 
     The winner is drawn large, edged and on top; references (the oracle) light, below the others."""
@@ -110,7 +110,8 @@ def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winne
     ax.text(0.0, 1.0, " ideal ΔV (1.0)", va="bottom", ha="left", fontsize=8.5, transform=ax.get_yaxis_transform())
     if bound_ratio:
         ax.axhline(bound_ratio, color="k", lw=1.0, ls="--")
-        ax.text(0.0, bound_ratio, f" episode bound ({bound_ratio:.2f}, mean)", va="top", ha="left", fontsize=8.5,
+        ax.text(0.0, bound_ratio, f" episode bound ({bound_ratio:.2f}{', mean' if bound_mean else ''})", va="top",
+                ha="left", fontsize=8.5,
                 transform=ax.get_yaxis_transform())
     ax.axvline(window_deg, color="firebrick", lw=1.0, ls=":")
     ax.grid(True, which="both", alpha=0.25)
@@ -119,9 +120,9 @@ def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winne
 
 def pareto_figure(points: Sequence[Mapping[str, Any]], path: Path, styles: Mapping[str, Mapping[str, Any]],
                   window_deg: float, bound_ratio: float | None = None, title: str = "", dpi: int = 90,
-                  winner: str | None = None) -> None:
+                  winner: str | None = None, bound_mean: bool = False) -> None:
     """ΔV / ideal (y) against the max window error (x): a point per policy at the mean, bars the range; ideal 1.0,
-    ``bound_ratio`` (episode bound / ideal) and the window edge ``window_deg`` drawn; hollow: violations (and the
+    ``bound_ratio`` (episode bound / ideal; ``bound_mean``: a mean over scenarios) and the window edge ``window_deg`` drawn; hollow: violations (and the
     light references); ``winner`` (rank 1) drawn strongly.
 
     Left: every policy (log scale when one spends over 6× the ideal). Right, when the left is crowded: a zoom on the
@@ -139,7 +140,7 @@ def pareto_figure(points: Sequence[Mapping[str, Any]], path: Path, styles: Mappi
     two = len(zoom) >= 2 and len(zoom) < len(points)
     fig, axs = plt.subplots(1, 2 if two else 1, figsize=(15.0 if two else 10.5, 6.4), squeeze=False)
     ax = axs[0][0]
-    anns = _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner)
+    anns = _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner, bound_mean)
     xs = [p["x"]["max"] for p in points] + [window_deg]
     if log:
         from matplotlib.ticker import FuncFormatter
@@ -165,7 +166,7 @@ def pareto_figure(points: Sequence[Mapping[str, Any]], path: Path, styles: Mappi
     handles, labels = [h for h, _ in pairs], [lab for _, lab in pairs]
     if two:
         az = axs[0][1]
-        anns_z = _pareto_panel(az, zoom, styles, window_deg, bound_ratio, False, floor, winner)
+        anns_z = _pareto_panel(az, zoom, styles, window_deg, bound_ratio, False, floor, winner, bound_mean)
         zy = [p["y"]["min"] for p in zoom] + [p["y"]["max"] for p in zoom] + [1.0] + (
             [bound_ratio] if bound_ratio else [])
         zx = [p["x"]["max"] for p in zoom]

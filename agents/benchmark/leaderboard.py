@@ -126,11 +126,15 @@ def aggregate(per_scenario: Mapping[str, list[dict[str, Any]]], policies: Sequen
         es = {s: next((e for e in ents if e["policy"] == pol), None) for s, ents in per_scenario.items()}
         ran = {s: e for s, e in es.items() if e is not None and e["n_runs"] > 0}
         missing = [s for s, e in es.items() if e is None or not e["complete"]]
+        early = [s for s in missing if es[s] is not None and str(es[s].get("not_run") or "").startswith("ended early")]
+        absent = [s for s in missing if s not in early]
+        why = "; ".join(([f"not run on {len(absent)} of {len(es)} scenarios: " + ", ".join(absent)] if absent else [])
+                        + ([f"ended early on {len(early)} of {len(es)} scenarios: " + ", ".join(early)]
+                           if early else []))
         e: dict[str, Any] = {"policy": pol, "n_scenarios": len(ran), "n_runs": sum(x["n_runs"] for x in ran.values()),
                              "seeds": sorted({k for x in ran.values() for k in x["seeds"]}),
                              "complete": not missing,
-                             "not_run": (f"not run on {len(missing)} of {len(es)} scenarios: " + ", ".join(missing))
-                             if missing else None,
+                             "not_run": why or None,
                              "violations": {"total": sum(x["violations"]["total"] for x in ran.values()),
                                             "max": max((x["violations"]["max"] for x in ran.values()), default=0)}}
         if ran:

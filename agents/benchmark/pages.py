@@ -205,7 +205,7 @@ def write_suite_page(folder: str | Path, scenarios: bool = True, plot: bool = Tr
         hw = min(min(float(w["lon_halfwidth_deg"]), float(w["lat_halfwidth_deg"])) for w in cfgs)
     figs = []
     if plot and points:
-        pareto_figure(points, folder / "pareto.png", styles, hw, bound_ratio, winner=winner,
+        pareto_figure(points, folder / "pareto.png", styles, hw, bound_ratio, winner=winner, bound_mean=True,
                       title=f"suite {board['suite']}: mean ΔV / ideal over the scenarios against the max window "
                             "error (bars: range over scenarios × seeds)")
         figs.append("pareto.png")
@@ -235,7 +235,7 @@ def write_suite_page(folder: str | Path, scenarios: bool = True, plot: bool = Tr
     rows = table_rows(board["suite_board"], board["has_limit"])
     intro = [x for x in (_label_line(label), lead, head, note) if x]
     md = [f"# {title}", ""] + [x for p in intro for x in (p, "")]
-    md += [f"![{f[:-4]}]({f})" for f in figs] + [""] if figs else []
+    md += [x for f in figs for x in (f"![{f[:-4]}]({f})", "")]
     md += ["## Over the suite", "", "Mean over the scenarios [min, max over every scenario and seed]; violations: "
            "total over every run.", "", md_table(rows), ""]
     body = "".join(_md_to_html_p(p, "label" if p.startswith("**Not a benchmark") else
