@@ -79,10 +79,12 @@ def _deoverlap(fig, ax, anns) -> None:
         placed.append(ann.get_window_extent(renderer))
 
 
-def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner=None, bound_mean=False):
+def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner=None, bound_mean=False,
+                  unlabelled=frozenset()):
     """Draw the points of a Pareto panel (see :func:`pareto_figure`); returns the point labels (to de-overlap).
 
-    The winner is drawn large, edged and on top; references (the oracle) light, below the others."""
+    The winner is drawn large, edged and on top; references (the oracle) light, below the others; the points in
+    ``unlabelled`` get no label (the zoom panel labels them)."""
     anns = []
     order = sorted(range(len(points)), key=lambda i: (points[i]["policy"] == winner, -points[i]["y"]["mean"]))
     for i in order:
@@ -103,6 +105,8 @@ def _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winne
                     ms=12 if win else 8, color=st["color"], mfc="none" if viol or light else st["color"],
                     mec="k" if win else st["color"], mew=2.0 if win else 1.4, elinewidth=1.6 if win else 0.9,
                     capsize=3, alpha=st.get("alpha", 1.0), label=label, zorder=z)
+        if p["policy"] in unlabelled:
+            continue
         anns.append(ax.annotate(p["policy"], (x["mean"], y["mean"]), xytext=(6, 4), textcoords="offset points",
                                 fontsize=9 if win else 7.5, fontweight="bold" if win else "normal",
                                 color=st["color"], alpha=st.get("alpha", 1.0), zorder=z + 1))
@@ -140,7 +144,8 @@ def pareto_figure(points: Sequence[Mapping[str, Any]], path: Path, styles: Mappi
     two = len(zoom) >= 2 and len(zoom) < len(points)
     fig, axs = plt.subplots(1, 2 if two else 1, figsize=(15.0 if two else 10.5, 6.4), squeeze=False)
     ax = axs[0][0]
-    anns = _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner, bound_mean)
+    anns = _pareto_panel(ax, points, styles, window_deg, bound_ratio, log, floor, winner, bound_mean,
+                         unlabelled=frozenset(p["policy"] for p in zoom) if two else frozenset())
     xs = [p["x"]["max"] for p in points] + [window_deg]
     if log:
         from matplotlib.ticker import FuncFormatter
@@ -157,7 +162,7 @@ def pareto_figure(points: Sequence[Mapping[str, Any]], path: Path, styles: Mappi
             transform=ax.get_xaxis_transform())
     ax.set_xlabel("max window error: max over the run of |lon error|, |lat error| (°)")
     ax.set_ylabel("ΔV / ideal ΔV")
-    ax.set_title("every policy" if two else (title or "ΔV against window error (lower left is better; bars: range "
+    ax.set_title("every policy (the leaders labelled in the zoom)" if two else (title or "ΔV against window error (lower left is better; bars: range "
                                                        "over the seeds)"), fontsize=10)
     handles, labels = ax.get_legend_handles_labels()
     order = {name: i for i, name in enumerate(styles)}
