@@ -297,7 +297,8 @@ def test_killed_evaluation_never_mixes_old_metrics_with_new_traces(previous_eval
                  "--out", str(previous_eval))
     assert r.returncode == 0, r.stderr
     assert not list(previous_eval.glob(".staging-*"))
-    assert sorted(p.name for p in previous_eval.iterdir()) == ["metrics.json"]
+    # (and the claim file of agents.benchmark.staging.OutputLock, which stays: unlinking it would race a new claim)
+    assert sorted(p.name for p in previous_eval.iterdir()) == [".geosk.lock", "metrics.json"]
     assert [x["policy"] for x in json.loads((previous_eval / "metrics.json").read_text())["runs"]] == ["lqr"]
 
 

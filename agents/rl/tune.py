@@ -304,22 +304,31 @@ class _TuneReport:
     """Builds the SB3 callback (``after_eval``) that reports each held-out evaluation to Tune."""
 
     @staticmethod
-    def make(control_interval_s: float):
+    def make(control_interval_s: float, total_timesteps: int | None = None):
+        """``total_timesteps``: the evaluation at (or past) the end is held back, ``held`` on the callback, and
+        reported by :func:`run_trial` after ``train()`` has written the run's final files — reported at once, it
+        lets ASHA stop the trial at ``max_t`` before train.py saves ``model.zip`` and marks the run complete."""
         from ray import tune
         from stable_baselines3.common.callbacks import BaseCallback
 
         class TuneReport(BaseCallback):
+            held: dict[str, Any] | None = None
+
             def _on_step(self) -> bool:
                 ev = self.parent  # agents.rl.callbacks.GeoSKEval
                 lengths = np.asarray(ev.evaluations_length[-1], dtype=float) if ev.evaluations_length else None
                 dv = np.asarray(ev.last_dv_mps, dtype=float)
                 rate = (float(np.mean(dv / (lengths * control_interval_s) * SECONDS_PER_YEAR))
                         if lengths is not None and len(lengths) == len(dv) and len(dv) else float("nan"))
-                tune.report({"score": float(ev.last_mean_reward), METRIC: float(ev.best_mean_reward),
-                             "dv_mps": float(np.mean(dv)) if len(dv) else float("nan"),
-                             "dv_mps_per_year": rate,
-                             "ep_length": float(np.mean(lengths)) if lengths is not None else float("nan"),
-                             TIME_ATTR: int(self.num_timesteps)})
+                result = {"score": float(ev.last_mean_reward), METRIC: float(ev.best_mean_reward),
+                          "dv_mps": float(np.mean(dv)) if len(dv) else float("nan"),
+                          "dv_mps_per_year": rate,
+                          "ep_length": float(np.mean(lengths)) if lengths is not None else float("nan"),
+                          TIME_ATTR: int(self.num_timesteps)}
+                if total_timesteps is not None and self.num_timesteps >= total_timesteps:
+                    TuneReport.held = result  # the last one: after train() has finished the run folder
+                else:
+                    tune.report(result)
                 return True
 
         return TuneReport()
@@ -354,8 +363,10 @@ def run_trial(config: dict[str, Any], base: dict[str, Any], runs_dir: str, cpus:
         shutil.rmtree(run.path)  # stopped before its first checkpoint: nothing to continue, start the trial again
     if not run.config.is_file():
         run.write_config(cfg)
-    train(cfg, run, resume=checkpoint is not None, checkpoint=checkpoint,
-          after_eval=_TuneReport.make(cfg.env.control_interval_s))
+    report = _TuneReport.make(cfg.env.control_interval_s, cfg.train.total_timesteps)
+    train(cfg, run, resume=checkpoint is not None, checkpoint=checkpoint, after_eval=report)
+    if type(report).held is not None:
+        tune.report(type(report).held)
 
 
 # ----------------------------------------------------------------------------------------------------------------
