@@ -40,7 +40,7 @@ class GeoSKEnv(gym.Env):
     ## Description
     Keep a geostationary satellite inside its station-keeping window with a low-thrust electric thruster,
     navigating on noisy GPS fixes, at the least propellant cost. The dynamics are a full-ephemeris
-    propagator (seed 000 Table 1: EGM96 36×36, Sun, Moon, 8 planets and Pluto from DE405, cannonball SRP
+    propagator (Ikenaga et al. 2017, Table 1: EGM96 36×36, Sun, Moon, 8 planets and Pluto from DE405, cannonball SRP
     with a conical Earth shadow, thrust with mass depletion), integrated by an adaptive DOP853 between control
     steps. Default scenario: Next-ETS (4 500 kg with 330 kg of propellant, 75 mN, Isp 1 544 s) at 0°N 143°E, from
     2024-03-21 12:00 UTC, window ±0.1° (Ikenaga et al., JAXA 2017).
@@ -54,7 +54,7 @@ class GeoSKEnv(gym.Env):
     | action_mode | thrust | on-time | note |
     |---|---|---|---|
     | `throttle` (default) | \\|a\\|·F along a/\\|a\\| | Δt | smooth in the action; what policy-gradient methods like |
-    | `pulse` | F along a/\\|a\\| | \\|a\\|·Δt from the start of the step | the classical thrust-arc form (eq. 6 of seed 000) |
+    | `pulse` | F along a/\\|a\\| | \\|a\\|·Δt from the start of the step | the classical thrust-arc form (eq. 6 of Ikenaga et al. 2017) |
 
     Both spend the same ΔV for the same action; mass flows at ṁ = thrust/(Isp g0), integrated with the state,
     until the propellant is spent (Episode End): the thrust then stops inside the step, at the dry mass.
@@ -74,7 +74,7 @@ class GeoSKEnv(gym.Env):
     | 15 | elapsed fraction of the episode | – |
     | 16–18 | previous action (after norm clipping) | – |
 
-    The fix is the true state plus Gaussian noise in the satellite's RSW frame with seed 000 Table 3 sigmas
+    The fix is the true state plus Gaussian noise in the satellite's RSW frame with the Table 3 sigmas of Ikenaga et al. (2017)
     (15 m radial, 2.5 m along-track and cross-track, 0.05 m/s each velocity axis), drawn from `np_random`.
 
     ## Rewards
@@ -92,8 +92,8 @@ class GeoSKEnv(gym.Env):
 
     ## Starting State
     The station point (at rest in ITRF) at the start epoch, plus an injection error drawn with the GPS
-    sigmas in RSW (``injection="gps"``, as seed 000 does), none (``"none"``), or ``injection_offset``
-    (``"offset"``; seed 002 starts 0.4 km away). The start epoch is ``epoch`` plus a whole number of control
+    sigmas in RSW (``injection="gps"``, as Ikenaga et al. 2017 do), none (``"none"``), or ``injection_offset``
+    (``"offset"``; Mandı & Salamcı start 0.4 km away). The start epoch is ``epoch`` plus a whole number of control
     intervals drawn uniformly in [0, ``epoch_range_days``].
 
     ## Episode End
