@@ -38,9 +38,9 @@ from agents.benchmark.episodes import evaluation_config  # noqa: E402
 from agents.benchmark.registry import resolve_policy  # noqa: E402
 from agents.benchmark.suites import load_scenario  # noqa: E402
 from geosk_env.config import GeoSKConfig  # noqa: E402
-from geosk_env.dynamics.constants import EARTH_ROTATION_RATE  # noqa: E402
+from geosk_env.dynamics.constants import EARTH_ROTATION_RATE, SECONDS_PER_DAY  # noqa: E402
 
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 
 
 def fly(name: str, scenario: GeoSKConfig, seed: int) -> dict[str, np.ndarray]:

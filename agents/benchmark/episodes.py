@@ -19,12 +19,13 @@ from typing import Any, Callable
 
 import numpy as np
 
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
 from geosk_env.config import GeoSKConfig
 from geosk_env.env import GeoSKEnv
 
 from ..policies.base import Policy
 
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 
 
 @dataclass

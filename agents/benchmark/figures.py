@@ -25,13 +25,15 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
+
 from .episodes import EpisodeTrace
 from .jobs import trace_file_name
 from .leaderboard import scenario_entries
 from .metrics import thrust_arcs
 from .style import policy_styles
 
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 ZOOM_FACTOR = 1.25  # the Pareto plot's right panel: the policies within this factor of the best ΔV / ideal
 
 

@@ -26,11 +26,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
+
 if TYPE_CHECKING:
     from .episodes import EpisodeTrace
 
 YEAR_DAYS = 365.25
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 
 
 def thrust_arcs(on_time_s: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:

@@ -30,6 +30,7 @@ from typing import Any, Mapping, Sequence
 
 import yaml
 
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
 from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.timescales import Epoch
 from geosk_env.resources import configs_dir
@@ -45,7 +46,7 @@ SUITE_NAMES = ("train", "validation", "test")  # the suites the protocol needs (
 NAME_RE = re.compile(r"^[a-z0-9][a-z0-9-]*$")
 # env keys a policy may set for itself (its action interface); every other key is the scenario's
 POLICY_KEYS = ("action_mode", "action_frame")  # = agents.benchmark.registry.POLICY_ENV_KEYS
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 
 
 @dataclass(frozen=True)

@@ -116,6 +116,7 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
 from geosk_env.config import GeoSKConfig, load_config
 from geosk_env.dynamics.checks import check_number
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel, Propagator
@@ -126,7 +127,7 @@ from ..config import ConfigIO
 from .base import Policy, absolute_state, station_states
 from .relmotion import OMEGA_STATION, cw_matrices, discretize_zoh
 
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 # Scaling of the conic program (Clarabel also equilibrates): Δv in mm/s, positions in km, velocities in mm/s, so
 # that the entries of A and of the solution are O(1)..O(10) (the error targets ~34 km, Δv ≤ 30 mm/s per interval).
 # Positions in km rather than m: 12.8–14.1 interior-point iterations instead of 16.5–17.0 on the same problems, and

@@ -72,6 +72,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
 from geosk_env.config import GeoSKConfig, load_config
 from geosk_env.dynamics.checks import check_number
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel, Propagator
@@ -82,7 +83,7 @@ from ..config import ConfigIO
 from .base import Policy, absolute_state, station_states
 from .target_point import _weight
 
-DAY_S = 86400.0
+DAY_S = SECONDS_PER_DAY  # s
 DEADBAND_CHECKS = ("current", "predicted")
 
 
