@@ -321,3 +321,13 @@ def test_compiled_thrust_rotation_matches_the_numpy_one():
         out = np.empty(3)
         station_to_satellite_rsw_nb(st, rel, dv, out)
         assert np.abs(out - ref).max() <= 1e-13 and np.abs(out - dv).max() > 0.0  # the frames do differ
+
+
+def test_the_dataclass_defaults_are_the_shipped_yaml():
+    """One source per default: MPCConfig() plans what configs/mpc.yaml says (a user's MPCPolicy(cfg) is the
+    registry's mpc), and the yardstick variant differs only in its latitude target."""
+    from geosk_env.resources import packaged_config
+
+    assert MPCConfig() == MPCConfig.from_yaml(packaged_config("mpc.yaml"))
+    lat = MPCConfig.from_yaml(packaged_config("mpc_lat022.yaml"))
+    assert lat.lat_target_fraction is not None and lat == MPCConfig(lat_target_fraction=lat.lat_target_fraction)

@@ -142,7 +142,7 @@ POS_UNIT = 1.0e3   # m per state position unit
 class MPCConfig(ConfigIO):
     """Settings of :class:`MPCPolicy` (``configs/mpc.yaml``; unknown keys raise ValueError naming them)."""
 
-    horizon_days: float = 2.0        # prediction/control horizon
+    horizon_days: float = 1.0        # prediction/control horizon (= configs/mpc.yaml)
     replan_hours: float = 3.0        # time between two plannings (rounded to whole control intervals, ≥ 1)
     target_fraction: float = 0.5     # error target as a fraction of the env window half-widths (0.5: ±0.05°)
     lon_target_fraction: float | None = None  # per-axis overrides of target_fraction (None: target_fraction), e.g.
