@@ -36,8 +36,10 @@ Output ``DIR/metrics.json``: ``{"scenario": {...}, "runs": [{"policy", "seed", "
 "env_config": {the env config as flown}, "policy_env": {...}, "policy_source", ...}], "summary": [per-policy
 mean/min/max/std across seeds]}``, and ``DIR/traces/<policy>_seed<k>.npz`` (per-step traces,
 :class:`agents.benchmark.episodes.EpisodeTrace`) unless ``--no-traces``; then the report
-(:mod:`agents.benchmark.report`): ``metrics.csv``, ``report.md``, ``report.html`` and PNG plots after seed 000's
-figures. All or nothing (:mod:`agents.benchmark.staging`): everything is written into a staging folder and swapped
+(:mod:`agents.benchmark.pages`): ``metrics.csv``, ``report.md``, ``report.html`` and PNG plots after the figures of
+Ikenaga et al. (2017). A suite run writes ``DIR/<scenario>/`` for each scenario, ``DIR/suite.json``, the leaderboard
+(``leaderboard.json``, ``.csv``, ``.png``) and one suite page (``report.md``, ``report.html``). ``DIR`` is claimed for
+the run (``DIR/.geosk.lock``): a second evaluation into it is refused. All or nothing (:mod:`agents.benchmark.staging`): everything is written into a staging folder and swapped
 into ``DIR`` at the end, ``metrics.json`` last; a failed, interrupted or killed evaluation leaves ``DIR`` as it was.
 Ctrl-C stops the worker processes at once and exits 130.
 """
