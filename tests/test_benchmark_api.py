@@ -206,6 +206,9 @@ def test_protocol_labels():
                         "scenarios": scen})[0]
     assert suite_label({"suite": "mine", "source": "x.yaml", "days": None, "seeds": [0, 1, 2],
                         "scenarios": scen}) == (False, "not a benchmark result: a user suite (x.yaml)")
+    assert suite_label({"suite": "test", "source": "suites.yaml", "shipped": False, "days": None, "seeds": [0, 1, 2],
+                        "scenarios": scen}) == (False, "not a benchmark result: scenario files that are not the "
+                                                       "benchmark's")
     assert scenario_label(365.0, [0, 1, 2]).startswith("not a benchmark result: one scenario")
     assert scenario_label(2.0, [0]).endswith("2 days, seed 0")
 
@@ -299,3 +302,18 @@ def test_a_run_that_runs_out_of_propellant_is_marked_and_not_ranked(tmp_path):
     entry = next(e for e in board["scenario_boards"]["dry"] if e["policy"] == "lqr")
     assert entry["status"].startswith("ended early: seed 0 at day 0.")
     assert [(e.policy, e.rank) for e in res.leaderboard] == [("none", 1), ("lqr", None)]
+
+
+def test_a_factory_product_declares_how_its_actions_are_played(tmp_path):
+    """policy_env on the object a factory returns (not on the factory) is honoured and recorded."""
+    class Pulse:
+        policy_env = {"action_mode": "pulse", "action_frame": "EME2000"}
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.zeros(3, dtype=np.float32), state
+
+    res = evaluate(lambda cfg: Pulse(), days=0.1, seeds=[0], out=tmp_path / "o", traces=False, report=False,
+                   name="pulse-coast")
+    row = res.runs("pulse-coast")[0].metrics
+    assert row["policy_env"] == Pulse.policy_env
+    assert row["env_config"]["action_mode"] == "pulse" and row["env_config"]["action_frame"] == "EME2000"

@@ -32,8 +32,10 @@ def suite_label(rec: Mapping[str, Any]) -> tuple[bool, str]:
                   "" if rec.get("suite") == "scenarios" else "a suite file")
     if rec.get("suite") == "scenarios" or not source:
         why.append("named scenarios, not a suite")
-    elif source != SHIPPED_SUITES_FILE or not rec.get("shipped", True):
+    elif source != SHIPPED_SUITES_FILE:
         why.append(f"a user suite ({source})")
+    elif not rec.get("shipped", True):
+        why.append("scenario files that are not the benchmark's")
     if rec.get("days") is not None:
         own = {float(s.get("own_days", s.get("days", 0.0))) for s in rec.get("scenarios", [])}
         if own != {float(rec["days"])}:
