@@ -281,7 +281,8 @@ def test_seeds_in_gymnasiums_range_and_bounded(tmp_path, capsys, seeds, msg):
 
 
 def test_the_api_checks_seeds_too(tmp_path):
-    for bad, msg in (([1.5], "must be an integer"), ([-3], "outside"), ([], "no seeds"), ([True], "integer")):
+    for bad, msg in (([1.5], "must be an integer"), ([-3], "outside"), ([], "no seeds"), ([True], "integer"),
+                     (range(10_001), "10001 seeds; at most 10000")):
         with pytest.raises(ValueError, match=msg):
             evaluate("lqr", seeds=bad, days=0.1, out=tmp_path / "o")
     assert not (tmp_path / "o").exists()
