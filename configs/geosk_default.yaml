@@ -4,6 +4,8 @@
 station_lon_deg: 143.0
 station_lat_deg: 0.0
 station_radius_m: 42165750.0
+geostationary: true            # refuse a station no GEO orbit keeps: |lat| > the latitude window, or the radius
+                               # more than 50 km off the synchronous 42 164.17 km; false for research beyond GEO
 epoch: "2024-03-21T12:00:00Z"
 epoch_range_days: 0.0          # start epochs drawn uniformly in [epoch, epoch + range] (whole control intervals)
 episode_days: 30.0

@@ -13,7 +13,7 @@ from typing import Any, Mapping
 import yaml
 
 from .dynamics.checks import check_number, dataclass_from_mapping  # noqa: F401 (re-exported: the config idiom)
-from .dynamics.constants import SECONDS_PER_DAY
+from .dynamics.constants import EARTH_ROTATION_RATE, GM_EARTH_EGM96, SECONDS_PER_DAY
 from .dynamics.propagator import (FORCE_MODEL_PRESETS, SPACECRAFT_PRESETS, ForceModel, IntegratorSettings,
                                   Spacecraft)
 from .dynamics.timescales import Epoch
@@ -97,6 +97,30 @@ class GPSNoise:
         return (self.radial_m, self.along_m, self.cross_m, self.radial_mps, self.along_mps, self.cross_mps)
 
 
+# A geostationary station: the synchronous radius (GM / ω²)^(1/3) of the EGM96 GM and the Earth's rotation rate,
+# 42 164.17 km (the slot radius of the full force model sits ~1.6 km above it: J2 and the lunisolar mean pull).
+GEO_SYNCHRONOUS_RADIUS_M = (GM_EARTH_EGM96 / EARTH_ROTATION_RATE ** 2) ** (1.0 / 3.0)
+# ±50 km: a station that far off the synchronous radius drifts 1.5·ω·Δr/r = 0.64 °/day in longitude, out of any
+# station-keeping window within hours; operators' drift orbits for relocation lie beyond, and are not stations.
+GEO_RADIUS_TOLERANCE_M = 50.0e3
+
+
+def check_geostationary_station(lat_deg: float, radius_m: float, lat_halfwidth_deg: float) -> None:
+    """Refuse a station that no geostationary orbit can keep: the equator (about which every orbit's latitude
+    oscillates) must lie inside the latitude window, and the radius within ``GEO_RADIUS_TOLERANCE_M`` of the
+    synchronous radius. ``geostationary: false`` in a scenario skips the check (research beyond GEO slots)."""
+    if abs(lat_deg) > lat_halfwidth_deg:
+        raise ValueError(
+            f"station_lat_deg {lat_deg:g} is not a geostationary station: the equator must lie inside the latitude "
+            f"window (|latitude| <= lat_halfwidth_deg = {lat_halfwidth_deg:g}); set geostationary: false to "
+            f"fly it anyway")
+    if abs(radius_m - GEO_SYNCHRONOUS_RADIUS_M) > GEO_RADIUS_TOLERANCE_M:
+        raise ValueError(
+            f"station_radius_m {radius_m:.1f} is not a geostationary station: it must be within "
+            f"{GEO_RADIUS_TOLERANCE_M / 1e3:g} km of the synchronous radius {GEO_SYNCHRONOUS_RADIUS_M:.1f} m; set "
+            f"geostationary: false to fly it anyway")
+
+
 @dataclass(frozen=True)
 class GeoSKConfig:
     """Every setting of a GeoSK-v0 scenario (see the README's "Using GeoSK-v0" table)."""
@@ -104,6 +128,7 @@ class GeoSKConfig:
     station_lon_deg: float = 143.0
     station_lat_deg: float = 0.0
     station_radius_m: float = 42165750.0
+    geostationary: bool = True  # the station must be a geostationary slot (GEO_* below); false for research beyond
     epoch: str = "2024-03-21T12:00:00Z"
     epoch_range_days: float = 0.0  # start epochs drawn uniformly in [epoch, epoch + range] at reset
     episode_days: float = 30.0
@@ -163,6 +188,10 @@ class GeoSKConfig:
                 s(self, name, dataclass_from_mapping(cls, v, name))
             elif not isinstance(v, cls):
                 raise ValueError(f"{name} must be a mapping or a {cls.__name__}, got {v!r}")
+        if not isinstance(self.geostationary, bool):
+            raise ValueError(f"geostationary must be true or false, got {self.geostationary!r}")
+        if self.geostationary:
+            check_geostationary_station(self.station_lat_deg, self.station_radius_m, self.window.lat_halfwidth_deg)
         if self.injection not in INJECTION_MODES:
             raise ValueError(f"unknown injection mode {self.injection!r}; valid: {INJECTION_MODES}")
         raw = self.injection_offset

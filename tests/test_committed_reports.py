@@ -47,13 +47,15 @@ def check_evaluation_folder(folder: Path, scenario: GeoSKConfig, days: float, po
     """One evaluation folder: the scenario flown, every (policy, seed), the weights, the summary."""
     doc = _json(folder / "metrics.json")
     sc = doc["scenario"]
-    assert sc["config"] == _roundtrip(scenario.to_dict()), f"{folder}: flown on another scenario than the file's"
+    # compared as scenarios, read by today's reader: a key added after the run reads as its default (a key with
+    # another value, a changed scenario file or a setting the run did not fly all fail)
+    assert GeoSKConfig.from_dict(sc["config"]) == scenario, f"{folder}: flown on another scenario than the file's"
     assert float(sc["days"]) == days and sc["seeds"] == [0, 1, 2], folder
     assert sc["policies"] == policies, f"{folder}: policy set {sc['policies']} is not the command's {policies}"
     assert [(r["policy"], r["seed"]) for r in doc["runs"]] == [(p, s) for p in policies for s in (0, 1, 2)]
     sha = _released_sha256()
     for r in doc["runs"]:
-        assert r["env_config"] == _roundtrip(with_policy_env(scenario, r["policy_env"], r["policy"]).to_dict())
+        assert GeoSKConfig.from_dict(r["env_config"]) == with_policy_env(scenario, r["policy_env"], r["policy"])
         if r["policy_source"] != "baseline":  # a released agent: the weights that flew are the ones shipped now
             assert r["policy_sha256"] == sha[r["policy_source"]], (
                 f"{folder}: {r['policy']} flew other weights than {r['policy_source']} has now: re-run the report")

@@ -53,3 +53,71 @@ def test_overrides_and_to_dict_round_trip():
     assert GeoSKConfig.from_dict(cfg.to_dict()) == cfg
     with pytest.raises(ValueError, match=r"unknown window key\(s\) \['lon_half'\]"):
         GeoSKConfig().with_overrides(window={"lon_half": 1.0})
+
+
+# ---- a geostationary station -------------------------------------------------------------------------------------
+
+def test_synchronous_radius_is_keplers_third_law():
+    """(GM / ω²)^(1/3) with the EGM96 GM and the IERS rotation rate: 42 164.17 km (Vallado, 4th ed., §2.2: the
+    geosynchronous radius 42 164.17 km); the default station sits 1.58 km above it (J2's and the lunisolar shift)."""
+    from geosk_env.config import GEO_SYNCHRONOUS_RADIUS_M
+
+    assert GEO_SYNCHRONOUS_RADIUS_M == pytest.approx(42164172.4, abs=0.5)
+    assert 0.0 < GeoSKConfig().station_radius_m - GEO_SYNCHRONOUS_RADIUS_M < 2.0e3
+
+
+@pytest.mark.parametrize("kw, named", [
+    ({"station_lat_deg": 5.0}, "station_lat_deg 5 "),
+    ({"station_lat_deg": -0.1000001}, "station_lat_deg -0.1"),
+    ({"station_lat_deg": 0.06, "window": {"lat_halfwidth_deg": 0.05}}, "lat_halfwidth_deg = 0.05"),
+    ({"station_radius_m": 7.0e6}, "station_radius_m 7000000.0"),
+    ({"station_radius_m": 42164172.4 + 50.1e3}, "within 50 km of the synchronous radius 42164172.4 m"),
+    ({"station_radius_m": 42164172.4 - 50.1e3}, "not a geostationary station"),
+])
+def test_a_station_no_geostationary_orbit_keeps_is_refused(kw, named):
+    with pytest.raises(ValueError, match="geostationary: false") as exc:
+        GeoSKConfig(**kw)
+    assert named in str(exc.value)
+
+
+@pytest.mark.parametrize("kw", [
+    {"station_lat_deg": 0.1}, {"station_lat_deg": -0.1},  # on the window's edge: the equator is inside
+    {"station_lat_deg": 0.3, "window": {"lat_halfwidth_deg": 0.5}},
+    {"station_radius_m": 42164172.4 + 49.9e3}, {"station_radius_m": 42164172.4 - 49.9e3},
+])
+def test_geostationary_stations_at_the_edges_are_accepted(kw):
+    GeoSKConfig(**kw)
+
+
+def test_the_opt_out_flies_any_station_and_is_recorded():
+    """``geostationary: false`` admits an inclined, off-synchronous station; the config records it."""
+    import gymnasium as gym
+    import numpy as np
+
+    import geosk_env  # noqa: F401  (registers GeoSK-v0)
+
+    cfg = GeoSKConfig(station_lat_deg=5.0, station_radius_m=42.3e6, geostationary=False)
+    assert cfg.to_dict()["geostationary"] is False and GeoSKConfig.from_dict(cfg.to_dict()) == cfg
+    env = gym.make("GeoSK-v0", station_lat_deg=5.0, geostationary=False, episode_days=0.1, force_model="two-body")
+    try:
+        obs, _ = env.reset(seed=0)
+        obs, *_ , info = env.step(np.zeros(3))
+        assert np.all(np.isfinite(obs)) and abs(info["lat_err_deg"]) < 0.1  # starts on its (inclined) station
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="geostationary must be true or false, got 'no'"):
+        GeoSKConfig(geostationary="no")
+
+
+def test_a_non_geostationary_scenario_file_exits_2_naming_the_value(tmp_path):
+    import subprocess
+    import sys
+
+    scen = tmp_path / "inclined.yaml"
+    scen.write_text("station_lat_deg: 5.0\nepisode_days: 1.0\n")
+    out = tmp_path / "o"
+    r = subprocess.run([sys.executable, str(CONFIGS.parent / "evaluate.py"), "--config", str(scen), "--out", str(out),
+                        "--policy", "none"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert "station_lat_deg 5 is not a geostationary station" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()

@@ -182,6 +182,7 @@ def env_kwargs(draw):
         station_lon_deg=draw(st.floats(-720.0, 720.0)),
         station_lat_deg=draw(st.one_of(st.floats(-90.0, 90.0), st.sampled_from([-90.0, 90.0, 0.0]))),
         station_radius_m=draw(st.one_of(st.just(42165750.0), st.floats(6.6e6, 2e8))),
+        geostationary=draw(st.sampled_from([False, False, True])),  # mostly off: the whole documented range flies
         epoch=draw(EPOCHS),
         epoch_range_days=draw(st.sampled_from([0.0, 0.01, 3.0])),
         episode_days=episode_days,

@@ -96,7 +96,7 @@ def test_arc_input_matrix_equals_matrix_exponentials(inertial: bool, lat_deg: fl
 def test_frame_rotation_generator_turns_like_the_station_frame(lat_deg: float):
     """A vector fixed in EME2000, seen in the station RSW frame of the env's table, evolves as e^{Ωt} u₀ over a step
     (measured 1.1e-7 after a step: 1e-6 of the 0.11-rad turn; tolerance 2e-7)."""
-    cfg = GeoSKConfig(episode_days=1.0, station_lat_deg=lat_deg, **PULSE_EME)
+    cfg = GeoSKConfig(episode_days=1.0, station_lat_deg=lat_deg, geostationary=lat_deg == 0.0, **PULSE_EME)
     f = NavFilter(cfg)
     rot = frame_rotation_generator(OMEGA_STATION, lat_deg)
     u_eme = np.array([0.3, -0.8, 0.52])

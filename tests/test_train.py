@@ -414,3 +414,82 @@ def test_segments_cover_every_step_when_a_record_was_lost(tmp_path: Path):
     seg = metrics(run)["segments"]
     assert [(s["start_timesteps"], s.get("lost", False)) for s in seg] == [(0, True), (ck, False)]
     assert seg[0]["end_timesteps"] == ck
+
+
+@pytest.mark.parametrize("sets, named", [
+    (["algo.batch_size=1"], "stable-baselines3's PPO refuses these settings: `batch_size` must be greater than 1"),
+    (["train.device=cuda"], "train device 'cuda': CUDA is not available"),
+])
+def test_what_sb3_or_the_machine_refuses_exits_2_before_the_run_folder(tmp_path, sets, named):
+    """SB3's constructor assertions and a CUDA device on a CPU machine (SB3 would train on the CPU and the run
+    would record cuda) are named at once; no run folder is claimed."""
+    import torch
+
+    if "cuda" in sets[0] and torch.cuda.is_available():
+        pytest.skip("this machine has CUDA")
+    r = subprocess.run([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path / "runs"),
+                        *[a for kv in sets for a in ("--set", kv)]], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert named in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
+
+
+def test_a_sweep_whose_space_sb3_refuses_is_named_before_any_trial():
+    from agents.rl.tune import validate_trial
+
+    base = yaml.safe_load((REPO / "configs" / "ppo.yaml").read_text())
+    with pytest.raises(ValueError, match=r"search space algo.batch_size=1: algo: stable-baselines3's PPO refuses"):
+        validate_trial(base, {"algo.batch_size": 1}, "search space algo.batch_size=1")
+
+
+ROLLOUT = 64 * 4  # the smoke PPO: n_steps 64 on 4 envs
+
+
+def _checkpoint_steps(run: Path) -> list[int]:
+    return sorted(int(p.name.split("_")[-2]) for p in (run / "checkpoints").glob("rl_model_*_steps.zip"))
+
+
+def test_ppo_checkpoints_lie_on_rollouts_so_a_resume_ends_where_an_uninterrupted_run_does(tmp_path: Path):
+    """A checkpoint falling due mid-rollout (every 1000 steps; rollouts of 256) is written at the next rollout
+    start (1024). Resumed from it to 2000 steps, the run ends at 2048 — where one uninterrupted run to 2000 ends
+    (SB3 rounds PPO up to whole rollouts) — not at 1000 + 4·256 = 2024."""
+    common = ["--smoke", "--runs-dir", str(tmp_path), "--name", "p", "--set", "train.progress_bar=false",
+              "--set", "train.checkpoint_freq=1000", "--set", "train.eval_freq=0"]
+    res = run_cli(*common, "--set", "train.total_timesteps=1100")
+    assert res.returncode == 0, res.stdout + res.stderr
+    run = tmp_path / "p"
+    assert _checkpoint_steps(run) == [1024, 1280]  # 1100 rounded up to 5 rollouts
+    for f in (run / "checkpoints").glob("rl_model_*1280_steps.*"):
+        f.unlink()
+    res = run_cli("--resume", str(run), "--set", "train.total_timesteps=2000", "--set", "train.progress_bar=false")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "resuming from checkpoint rl_model_1024_steps.zip at 1024 timesteps" in res.stdout
+    m = metrics(run)
+    assert m["num_timesteps"] == 2048 and m["status"] == "complete"
+    assert all(n % ROLLOUT == 0 for n in _checkpoint_steps(run)), _checkpoint_steps(run)
+
+
+def test_an_interrupted_ppo_saves_on_a_rollout_boundary(tmp_path: Path):
+    """Ctrl-C at any moment: the checkpoint is at the start of the rollout being collected (its policy), and the
+    resumed run ends at the total, a whole number of rollouts."""
+    total = 32 * ROLLOUT
+    proc = subprocess.Popen([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path),
+                             "--name", "p", "--set", f"train.total_timesteps={total}", "--set", "train.eval_freq=0",
+                             "--set", "train.progress_bar=false"],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    run = tmp_path / "p"
+    first = run / "checkpoints" / "rl_model_vecnormalize_1024_steps.pkl"
+    deadline = time.time() + 180
+    while not first.is_file() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None and first.is_file(), "no checkpoint to interrupt after"
+    time.sleep(0.7)  # somewhere inside a later rollout
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out
+    m = metrics(run)
+    assert m["status"] == "interrupted" and m["num_timesteps"] % ROLLOUT == 0, m["num_timesteps"]
+    assert all(n % ROLLOUT == 0 for n in _checkpoint_steps(run)), _checkpoint_steps(run)
+    res = run_cli("--resume", str(run), "--set", "train.progress_bar=false")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert metrics(run)["num_timesteps"] == total

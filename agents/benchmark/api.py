@@ -365,8 +365,12 @@ def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
             raise ValueError(f"no metrics.json in {f}")
         docs.append(json.loads(path.read_text()))
     ref = docs[0]["scenario"]
+    ref_config = GeoSKConfig.from_dict(ref["config"])
     for f, d in zip(folders[1:], docs[1:]):
-        for key in ("config", "days", "seeds", "epoch"):
+        # configs compare as scenarios: a record written before a key existed reads with that key's default
+        if GeoSKConfig.from_dict(d["scenario"]["config"]) != ref_config:
+            raise ValueError(f"{f} has another scenario (config differs from {folders[0]})")
+        for key in ("days", "seeds", "epoch"):
             if d["scenario"][key] != ref[key]:
                 raise ValueError(f"{f} has another scenario ({key} differs from {folders[0]})")
     rows, seen, commands = [], set(), []

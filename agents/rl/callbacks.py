@@ -26,20 +26,47 @@ class GeoSKStats(BaseCallback):
 
 
 class RunCheckpoint(CheckpointCallback):
-    """SB3's checkpoints (model, VecNormalize, replay buffer), then old replay buffers pruned and ``on_save(n)``."""
+    """SB3's checkpoints (model, VecNormalize, replay buffer), then old replay buffers pruned and ``on_save(n)``.
 
-    def __init__(self, run: "RunFolder", save_freq: int, keep_buffers: int, on_save: Callable[[int], None]):
+    ``at_rollout_start`` (PPO): a checkpoint falls due every ``save_freq`` calls as in SB3, but is written at the
+    start of the next rollout, when the policy has been trained on every step counted. A resumed PPO then collects
+    the same whole rollouts an uninterrupted run does and ends at the same step (SB3 ends PPO at
+    ``total_timesteps`` rounded up to a whole rollout); a checkpoint written mid-rollout would shift every later
+    rollout (a smoke run resumed from step 1000 ended at 40 984 instead of 40 960).
+    ``rollout_start_timesteps``: the step count at the start of the current rollout.
+    """
+
+    def __init__(self, run: "RunFolder", save_freq: int, keep_buffers: int, on_save: Callable[[int], None],
+                 at_rollout_start: bool = False):
         super().__init__(save_freq, str(run.checkpoints), name_prefix=CHECKPOINT_PREFIX, save_replay_buffer=True,
                          save_vecnormalize=True)
         self.run, self.keep_buffers, self.on_save = run, keep_buffers, on_save
+        self.at_rollout_start = at_rollout_start
+        self.rollout_start_timesteps = 0
+        self._due = False
+
+    def _save(self) -> None:
+        n_calls, self.n_calls = self.n_calls, self.save_freq  # SB3's _on_step saves when n_calls % save_freq == 0
+        try:
+            super()._on_step()
+        finally:
+            self.n_calls = n_calls
+        self.run.prune_replay_buffers(self.keep_buffers)
+        self.on_save(self.num_timesteps)
+
+    def _on_rollout_start(self) -> None:
+        self.rollout_start_timesteps = self.num_timesteps
+        if self._due:
+            self._due = False
+            self._save()
 
     def _on_step(self) -> bool:
-        saving = self.n_calls % self.save_freq == 0
-        ok = super()._on_step()
-        if saving:
-            self.run.prune_replay_buffers(self.keep_buffers)
-            self.on_save(self.num_timesteps)
-        return ok
+        if self.n_calls % self.save_freq == 0:
+            if self.at_rollout_start:
+                self._due = True
+            else:
+                self._save()
+        return True
 
 
 class SaveVecNormalize(BaseCallback):

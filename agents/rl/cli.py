@@ -10,7 +10,7 @@ import yaml
 
 from .config import RunConfig, load_run_config
 from .runs import RunFolder, claim_new_run, default_run_name
-from .train import find_resumable_checkpoint, no_checkpoint_message, train
+from .train import check_training_setup, find_resumable_checkpoint, no_checkpoint_message, train
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,6 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     checkpoint = None
     try:
+        check_training_setup(cfg)  # what SB3 or this machine would refuse, before anything is written
         if resume:
             checkpoint, reasons = find_resumable_checkpoint(cfg, run)
             if checkpoint is None:

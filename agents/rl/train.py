@@ -8,12 +8,14 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
+from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import CSVOutputFormat, Logger, TensorBoardOutputFormat
 from stable_baselines3.common.utils import set_random_seed
-from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
 from geosk_env.config import GeoSKConfig
 from geosk_env.sb3 import GeoSKSB3VecEnv
@@ -108,6 +110,42 @@ def _set_sac_smoothness(cfg: RunConfig, model) -> None:
         names = ObsPipeline(cfg.env, cfg.obs, cfg.act).names
         skip = (names.index("episode_age"), cfg.train.smooth_after_days / cfg.obs.age_days)
     model.set_smoothness(weights, groups, skip_age=skip)
+
+
+class _SpacesOnly(gym.Env):
+    """An env with the training env's spaces, never reset or stepped: what SB3's constructor checks needs."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Space):
+        self.observation_space, self.action_space = observation_space, action_space
+
+
+def check_training_setup(cfg: RunConfig) -> None:
+    """ValueError naming the setting if this machine or SB3 would refuse ``cfg`` — before a run folder is claimed.
+
+    * ``train.device``: a CUDA device on a machine without one (SB3 would fall back to the CPU silently, and the run
+      would record a device it never used);
+    * ``algo``: SB3's own checks in its constructor (e.g. PPO's ``batch_size`` > 1 with advantage normalisation),
+      run on an env of the training env's spaces and count (the replay buffer cut to one transition: its size is
+      checked by the config, and the real one is allocated by the run).
+    """
+    device = str(cfg.train.device)
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"train device {device!r}: CUDA is not available on this machine (torch "
+                         f"{torch.__version__}); use cpu (or auto, which picks CUDA where there is one)")
+    pipe = ObsPipeline(cfg.env, cfg.obs, cfg.act)
+    obs_space, act_space = pipe.observation_space(), pipe.act.action_space
+    venv = DummyVecEnv([lambda: _SpacesOnly(obs_space, act_space)] * cfg.train.num_envs)
+    kwargs = cfg.algo.sb3_kwargs()
+    policy = kwargs.pop("policy")
+    if "buffer_size" in kwargs:
+        kwargs["buffer_size"] = 1
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # SB3's advice (e.g. on batch sizes) belongs to the real run's log
+            _algo_class(cfg)(policy, venv, seed=0, device="cpu", verbose=0, **kwargs)
+    except (AssertionError, ValueError, TypeError, RuntimeError) as exc:
+        raise ValueError(f"algo: stable-baselines3's {cfg.algo.name.upper()} refuses these settings: "
+                         f"{exc or type(exc).__name__}") from exc
 
 
 def _new_model(cfg: RunConfig, venv):
@@ -295,8 +333,9 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
             "best_eval_timesteps": best_t, "num_envs": t.num_envs, "segments": segments + [seg],
         }
 
-    callbacks.append(RunCheckpoint(run, max(t.checkpoint_freq // t.num_envs, 1), t.keep_replay_buffers,
-                                   lambda n: run.write_metrics(metrics("running"))))
+    checkpoints = RunCheckpoint(run, max(t.checkpoint_freq // t.num_envs, 1), t.keep_replay_buffers,
+                                lambda n: run.write_metrics(metrics("running")), at_rollout_start=cfg.algo.name == "ppo")
+    callbacks.append(checkpoints)
     remaining = t.total_timesteps - start
     if remaining <= 0:
         _log(f"nothing to do: the checkpoint has {start} >= total_timesteps {t.total_timesteps}")
@@ -306,6 +345,10 @@ def train(cfg: RunConfig, run: RunFolder, resume: bool = False, checkpoint: Chec
             model.learn(remaining, callback=callbacks, log_interval=t.log_interval,
                         reset_num_timesteps=start == 0, progress_bar=t.progress_bar)
         except KeyboardInterrupt:
+            if cfg.algo.name == "ppo" and model.num_timesteps < checkpoints.rollout_start_timesteps + model.n_steps * t.num_envs:
+                # stopped while collecting: the policy is the one the rollout started with and the steps collected
+                # since are dropped, so that the checkpoint lies on a rollout boundary (RunCheckpoint)
+                model.num_timesteps = checkpoints.rollout_start_timesteps
             _save_checkpoint(model, run, t.keep_replay_buffers)
             run.write_metrics(metrics("interrupted"))
             _log(f"interrupted at {model.num_timesteps} timesteps; checkpoint saved, continue with "

@@ -206,8 +206,12 @@ def nested(flat: Mapping[str, Any]) -> dict[str, Any]:
 
 def validate_trial(base: Mapping[str, Any], flat: Mapping[str, Any], what: str) -> RunConfig:
     """The trial config ``base`` + ``flat`` through the training schema; ValueError naming ``what`` otherwise."""
+    from .train import check_training_setup
+
     try:
-        return RunConfig.from_dict(deep_merge(base, nested(flat)))
+        cfg = RunConfig.from_dict(deep_merge(base, nested(flat)))
+        check_training_setup(cfg)  # SB3's own refusals (batch_size=1, ...) and the device, before any trial runs
+        return cfg
     except (ValueError, TypeError) as exc:
         raise ValueError(f"{what}: {exc}") from None
 
