@@ -1,6 +1,6 @@
-"""``python -m geosk_env.propagate`` refuses a bad output path or a too-small ``--step`` BEFORE propagating
-(exit 2 and a message naming the value; issue 10 item 8). Before the fix it propagated first and then died with a
-traceback when writing (missing folder, a folder as --out), or tried to allocate the rows."""
+"""``python -m geosk_env.propagate`` refuses bad input BEFORE propagating or writing: a bad output path, a too-small
+``--step``, a propellant above the mass, a thrust schedule with an arc outside the span (exit 2 and a message
+naming the value; no traceback)."""
 from __future__ import annotations
 
 import os
@@ -89,3 +89,30 @@ def test_schedule_beyond_the_propellant_stops_at_the_dry_mass(tmp_path, capsys):
     assert rc == 0 and "propellant ran out" in err
     mass = [float(line.split(",")[-1]) for line in out.read_text().splitlines()[1:]]
     assert mass[-1] == 4500.0 - 0.002 and min(mass) >= 4500.0 - 0.002  # 0.002 kg lasts 404 s of the 800 s arc
+
+
+@pytest.mark.parametrize("rows, named", [
+    ("-7200,-3600,0.075,RSW,0,1,0\n", "[-7200, -3600] s lies outside the propagation span [0, 864] s"),
+    ("0,300,0.075,RSW,0,1,0\n900,1000,0.075,RSW,0,1,0\n", "[900, 1000] s lies outside"),  # after the 0.01-day end
+])
+def test_a_thrust_arc_that_can_never_fire_is_refused(tmp_path, capsys, rows, named):
+    """Arcs with times from another origin (before the start) or past the end were dropped without a word."""
+    sched = tmp_path / "s.csv"
+    sched.write_text("start_s,end_s,thrust_N,frame,d1,d2,d3\n" + rows)
+    out = tmp_path / "t.csv"
+    rc, err = _run(QUICK + ["--thrust-schedule", str(sched), "--out", str(out)], capsys)
+    assert rc == 2 and named in err and not out.exists()
+
+
+def test_an_arc_overlapping_the_start_fires_inside_the_span_only():
+    """[-300, 300] s from a start at 0 fires 300 s: the mass drops by F·300/(Isp·g0)."""
+    import numpy as np
+
+    from geosk_env.dynamics.constants import G0_STANDARD
+    from geosk_env.dynamics.propagator import ForceModel, Propagator, Spacecraft, ThrustArc
+
+    sc = Spacecraft(mass_kg=1000.0, area_m2=1.0, cr=1.0, thrust_n=0.1, isp_s=1500.0, propellant_kg=100.0)
+    prop = Propagator("2024-03-21T12:00:00Z", (0.0, 600.0), ForceModel(degree=0, order=0, bodies=(), srp=False), sc)
+    traj = prop.propagate(np.array([42164e3, 0.0, 0.0]), np.array([0.0, 3074.7, 0.0]), 1000.0, np.array([0.0, 600.0]),
+                          [ThrustArc(-300.0, 300.0, 0.1, "RSW", (0.0, 1.0, 0.0))])
+    assert traj.mass_kg[-1] == pytest.approx(1000.0 - 0.1 * 300.0 / (1500.0 * G0_STANDARD), rel=1e-9)

@@ -292,6 +292,23 @@ def test_suite_run_end_to_end(tmp_path, monkeypatch):
     board = json.loads((out / "leaderboard.json").read_text())
     assert {e["policy"]: e["complete"] for e in board["suite_board"]} == {"lqr": True, "ppo": False}
 
+    # --report rewrites the pages from the files, all or nothing
+    (out / "test-143e-2034" / "report.md").write_text("stale")
+    (out / "leaderboard.json").write_text("{}")
+    second = out / "test-75e-2029" / "metrics.json"
+    good = second.read_text()
+    doc = json.loads(good)
+    del doc["scenario"]["config"]  # the board reads it whole; the second scenario's report fails on it
+    second.write_text(json.dumps(doc))
+    before = {f: f.read_bytes() for f in out.rglob("*") if f.is_file()}
+    assert evaluate_main(["--report", str(out)]) == 2
+    assert {f: f.read_bytes() for f in out.rglob("*") if f.is_file()} == before  # nothing changed, nothing left
+    second.write_text(good)
+    assert evaluate_main(["--report", str(out)]) == 0
+    assert (out / "test-143e-2034" / "report.md").read_text().startswith("#")
+    assert json.loads((out / "leaderboard.json").read_text()) == board
+    assert not [f for f in out.rglob(".staging-*")]
+
 
 def test_the_oracle_is_listed_as_a_reference_never_ranked():
     """The oracle reads the true state but is no bound (the MPC spends less): listed last, named a reference."""

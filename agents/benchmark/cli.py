@@ -46,9 +46,12 @@ Ctrl-C stops the worker processes at once and exits 130.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shlex
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from geosk_env.config import GeoSKConfig
@@ -58,6 +61,7 @@ from .api import evaluate_scenario, merge, run_suite
 from .episodes import evaluation_config
 from .jobs import MAX_SEEDS, check_seeds, check_unique
 from .pages import write_report, write_suite_page
+from .staging import LOCK_NAME, STAGING_PREFIX, OutputLock
 from .registry import released_agents
 from .suites import left_out_by_default, load_suite, named_scenarios
 
@@ -212,20 +216,52 @@ def suite_main(a: argparse.Namespace, argv: list[str] | None) -> int:
         return _err(str(e))
 
 
+REPORT_INPUTS = ("metrics.json", "suite.json", "traces")  # what --report reads; every other file it writes
+
+
+def _rewrite_staged(folder: Path, write) -> None:
+    """``write(copy)`` on a copy of ``folder`` (its small files copied, ``traces/`` linked), then the files it wrote
+    moved into ``folder``: a rewrite that fails part way (a damaged scenario) leaves every file as it was."""
+    stage = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-report-", dir=folder))
+    try:
+        for src in [folder, *(d for d in folder.rglob("*") if d.is_dir())]:
+            rel = src.relative_to(folder)
+            if any(part.startswith(STAGING_PREFIX) or part == "traces" for part in rel.parts):
+                continue
+            (stage / rel).mkdir(exist_ok=True)
+            for f in src.iterdir():
+                if f.name.startswith(STAGING_PREFIX) or f.name == LOCK_NAME:
+                    continue
+                if f.name == "traces" and f.is_dir():
+                    (stage / rel / "traces").symlink_to(f.resolve(), target_is_directory=True)
+                elif f.is_file():
+                    shutil.copy2(f, stage / rel / f.name)
+        write(stage)
+        written = [f for f in stage.rglob("*") if f.is_file() and not f.is_symlink()
+                   and "traces" not in f.relative_to(stage).parts and f.name not in REPORT_INPUTS]
+        for f in written:
+            os.replace(f, folder / f.relative_to(stage))
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
 def rewrite_report(folder: Path) -> int:
     """``--report DIR``: rewrite the report of an evaluation folder, or of a suite folder (its page, leaderboard and
-    every scenario's report), from its files."""
+    every scenario's report), from its files — all or nothing (:func:`_rewrite_staged`), under the folder's claim."""
+    if not folder.is_dir():
+        return _err(f"--report {folder}: no such folder")
+    suite = (folder / "suite.json").exists()
+    if not suite and not (folder / "metrics.json").exists():
+        return _err(f"no metrics.json (nor suite.json) in {folder}")
     try:
-        if (folder / "suite.json").exists():
-            write_suite_page(folder)
-            print(f"wrote {folder / 'report.md'} and {folder / 'leaderboard.json'}", file=sys.stderr)
-            return 0
-        if not (folder / "metrics.json").exists():
-            return _err(f"no metrics.json (nor suite.json) in {folder}")
-        write_report(folder, plots=(folder / "traces").is_dir())
-    except (ValueError, KeyError, OSError) as e:
-        return _err(f"cannot rewrite the report of {folder}: {type(e).__name__}: {e}")
-    print(f"wrote {folder / 'report.md'}", file=sys.stderr)
+        with OutputLock(folder):
+            if suite:
+                _rewrite_staged(folder, write_suite_page)
+            else:
+                _rewrite_staged(folder, lambda f: write_report(f, plots=(f / "traces").is_dir()))
+    except (ValueError, KeyError, TypeError, OSError, json.JSONDecodeError) as e:
+        return _err(f"cannot rewrite the report of {folder} (nothing was changed): {type(e).__name__}: {e}")
+    print(f"wrote {folder / 'report.md'}" + (f" and {folder / 'leaderboard.json'}" if suite else ""), file=sys.stderr)
     return 0
 
 

@@ -444,7 +444,10 @@ class Propagator:
     # -- user level ------------------------------------------------------------------------------------------
     def propagate(self, r0_eme2000_m, v0_eme2000_mps, mass_kg: float, t_out: np.ndarray,
                   thrust_arcs: Sequence[ThrustArc] = (), t0_s: float | None = None) -> Trajectory:
-        """One spacecraft from ``t0_s`` (default ``t_out[0]``) through the sorted output times ``t_out``."""
+        """One spacecraft from ``t0_s`` (default ``t_out[0]``) through the sorted output times ``t_out``.
+
+        Every thrust arc must overlap the span ``[t0, t_out[-1]]`` (ValueError naming it otherwise); an arc that
+        overlaps it in part fires inside it only."""
         r0 = np.asarray(r0_eme2000_m, dtype=float).reshape(-1)
         v0 = np.asarray(v0_eme2000_mps, dtype=float).reshape(-1)
         if r0.shape != (3,) or v0.shape != (3,):
@@ -457,6 +460,11 @@ class Propagator:
         if t_out[0] < t0:
             raise ValueError(f"t_out starts at {t_out[0]} s, before t0 = {t0} s")
         arcs = check_arcs(list(thrust_arcs))
+        t1 = float(t_out[-1])
+        for a in arcs:  # an arc that cannot fire is a mistake (times from another origin, a too short span)
+            if a.end_s <= t0 or a.start_s >= t1:
+                raise ValueError(f"thrust arc [{a.start_s:g}, {a.end_s:g}] s lies outside the propagation span "
+                                 f"[{t0:g}, {t1:g}] s (times are seconds after the epoch): it would never fire")
         arr = arcs_to_array(arcs, self.spacecraft.isp_s)
         y0 = np.concatenate([r0, v0, [float(mass_kg)]]).reshape(1, 7)
         out, stats = self.propagate_batch(y0, np.array([t0]), np.array([t_out[-1]]), arr[None], np.array([len(arcs)]),
