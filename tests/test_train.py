@@ -30,7 +30,7 @@ from agents.rl.obs import ObsConfig, ObsPipeline
 from agents.rl.policy import RLPolicy, load_rl_policy
 from agents.rl.train import make_vec_env
 from geosk_env.config import GeoSKConfig
-from geosk_env.observe import OBS_DIM, OBS_NAMES
+from geosk_env.observe import OBS_DIM, OBS_NAMES, OBS_SUN
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE_TOTAL = 2048  # agents.rl.config.SMOKE
@@ -328,8 +328,10 @@ def test_sac_killed_after_first_checkpoint_resumes_from_it(tmp_path: Path):
     assert [p.name for p in (run / "checkpoints").glob("rl_model_replay_buffer_*")] == \
         [f"rl_model_replay_buffer_{total}_steps.pkl"]
     policy = load_rl_policy(run)
-    a, _ = policy.predict(np.zeros((2, OBS_DIM), np.float32))
-    assert a.shape == (2, 3) and policy.algo == "sac"
+    obs = np.zeros((2, OBS_DIM), np.float32)
+    obs[:, OBS_SUN.start] = 1.0  # the Sun along R: the observation needs a unit Sun vector
+    a, _ = policy.predict(obs)
+    assert a.shape == (2, 3) and np.all(np.isfinite(a)) and policy.algo == "sac"
     # nothing left to do: a second resume returns at once
     res = run_cli("--resume", str(run), "--set", "train.progress_bar=false")
     assert res.returncode == 0 and "nothing to do" in res.stdout, res.stdout + res.stderr
@@ -493,3 +495,14 @@ def test_an_interrupted_ppo_saves_on_a_rollout_boundary(tmp_path: Path):
     res = run_cli("--resume", str(run), "--set", "train.progress_bar=false")
     assert res.returncode == 0, res.stdout + res.stderr
     assert metrics(run)["num_timesteps"] == total
+
+
+@pytest.mark.parametrize("agent", ["ppo", "sac"])
+def test_an_observation_without_a_unit_sun_vector_is_refused_not_flown_as_nan(agent):
+    """The agents' Sun-relative features divide by the Sun vector's R-S part: all zeros gave NaN actions."""
+    policy = load_rl_policy(REPO / "agents" / "released" / agent)
+    obs = np.zeros((3, OBS_DIM))
+    obs[:, OBS_SUN.start + 1] = 1.0
+    obs[2, OBS_SUN] = 0.0
+    with pytest.raises(ValueError, match=r"observation 2: obs\[8:11\], the unit vector to the Sun, has norm 0"):
+        policy.predict(obs)

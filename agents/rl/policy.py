@@ -31,7 +31,7 @@ from gymnasium import spaces
 from stable_baselines3 import PPO, SAC
 
 from geosk_env.config import GeoSKConfig
-from geosk_env.observe import OBS_DIM
+from geosk_env.observe import OBS_DIM, OBS_SUN
 
 from ..policies.base import Policy
 from .act import AGENT_ACTION_KEYS, TRAINING_MATCH_KEYS, ActConfig
@@ -40,6 +40,17 @@ from .obs import ObsConfig, ObsPipeline
 
 ALGO_CLASSES: dict[str, type] = {"ppo": PPO, "sac": SAC}
 MODEL_FILES = {"best": "best_model.zip", "final": "model.zip"}
+
+
+def check_sun_direction(obs: np.ndarray) -> None:
+    """ValueError naming the row unless obs[:, OBS_SUN] is a unit vector, as GeoSK-v0 observes it: the pipeline's
+    Sun-relative features divide by its R-S part (an all-zero observation gave NaN actions)."""
+    norm = np.linalg.norm(np.asarray(obs, dtype=np.float64)[:, OBS_SUN], axis=1)
+    bad = np.flatnonzero(~(np.abs(norm - 1.0) < 1e-3))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"observation {i}: obs[{OBS_SUN.start}:{OBS_SUN.stop}], the unit vector to the Sun, has norm "
+                         f"{norm[i]:.6g}; the agent needs the GeoSK-v0 observation (a unit vector there)")
 
 
 class RLPolicy(Policy):
@@ -115,6 +126,7 @@ class RLPolicy(Policy):
         return super().predict(observation, state, episode_start, deterministic)
 
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        check_sun_direction(obs)
         x, state = self.network_input(obs, state)
         actions = self._network_actions(x)
         # the training's act transform (and, with act.w_smooth_days, its averaged arc command in the state)
