@@ -531,10 +531,14 @@ def test_propagate_cli_exit_0_or_2(case):
         assert np.all(np.isfinite(data)), argv
 
 
+_NOT_GEO = Path(tempfile.gettempdir()) / "geosk-fuzz-inclined.yaml"  # a station no geostationary orbit keeps
+_NOT_GEO.write_text("station_lat_deg: 5.0\n")
+
 EVAL_OPTIONS = {
-    "--days": st.one_of(NUM_TEXT, st.sampled_from(["3e10", "36526", "1e308"])), "--seeds": st.sampled_from(["", ",", "a", "0-", "-1", "3-1", "0,1", "1e3", "0--2"]),
+    "--days": st.one_of(NUM_TEXT, st.sampled_from(["3e10", "36526", "1e308"])), "--seeds": st.sampled_from(["", ",", "a", "0-", "-1", "3-1", "0,1", "1e3", "0--2", "4294967296",
+                                                                   "0-4000000000", "5-2", "0-10000"]),
     "--epoch": st.sampled_from(["", "nope", "2024-13-01T00:00:00Z"]),
-    "--config": st.sampled_from(["/nonexistent.yaml", "nope.yaml"]),  # (an empty --config means the defaults)
+    "--config": st.sampled_from(["/nonexistent.yaml", "nope.yaml", str(_NOT_GEO)]),  # (an empty --config means the defaults)
     "--policy": st.sampled_from(["", ",", "bogus-policy", "tpm-case9", "lqr+nav+nav", "lqr,bogus"]),
     "--workers": st.sampled_from(["0", "-1", "x", "1.5"]),
 }
@@ -548,7 +552,7 @@ def test_evaluate_cli_bad_arguments_exit_2(opts):
     """``evaluate.py`` with at least one bad argument exits 2 with a message before evaluating anything."""
     from agents.benchmark.cli import main
 
-    bad = {"--days": lambda v: not _positive_float(v) or float(v) > 36525.0, "--seeds": lambda v: True, "--epoch": lambda v: True,
+    bad = {"--days": lambda v: not _positive_float(v) or float(v) > 36525.0, "--seeds": lambda v: v != "0,1", "--epoch": lambda v: True,
            "--config": lambda v: True, "--policy": lambda v: True, "--workers": lambda v: True}
     assume(any(bad[k](v) for k, v in opts.items()))
     with tempfile.TemporaryDirectory() as tmp:
@@ -611,3 +615,107 @@ def test_train_cli_set_overrides(sets):
         printed = yaml.safe_load(out)
         assert isinstance(printed, dict) and set(printed) >= {"env", "algo", "train"}
         assert_finite_tree({k: v for k, v in printed.get("algo", {}).items() if isinstance(v, (int, float))})
+
+
+# --------------------------------------------------------------------------------------------------------------
+# the classes of wrong-but-accepted input: a station, checkpoints, strict readers
+# --------------------------------------------------------------------------------------------------------------
+@scaled(60)
+@given(st.floats(-90.0, 90.0), st.floats(6.6e6, 1.5e9), st.floats(1e-4, 30.0), st.booleans())
+@example(0.1, 42164172.36 + 50e3, 0.1, True)  # both edges at once: accepted
+def test_geostationary_rule(lat_deg, radius_m, lat_halfwidth_deg, geostationary):
+    """A station is accepted exactly when it is geostationary (the equator inside the latitude window, the radius
+    within 50 km of the synchronous radius) or the scenario opts out; a refusal names the value."""
+    from geosk_env.config import GEO_RADIUS_TOLERANCE_M, GEO_SYNCHRONOUS_RADIUS_M
+
+    ok = not geostationary or (abs(lat_deg) <= lat_halfwidth_deg
+                               and abs(radius_m - GEO_SYNCHRONOUS_RADIUS_M) <= GEO_RADIUS_TOLERANCE_M)
+    kw = dict(station_lat_deg=lat_deg, station_radius_m=radius_m, geostationary=geostationary,
+              window={"lat_halfwidth_deg": lat_halfwidth_deg})
+    if ok:
+        assert GeoSKConfig(**kw).geostationary is geostationary
+    else:
+        with pytest.raises(ValueError, match="is not a geostationary station") as exc:
+            GeoSKConfig(**kw)
+        assert "geostationary: false" in str(exc.value)
+
+
+class _FakePPO:
+    """What RunCheckpoint reads of a model: the step counter and save()."""
+
+    def __init__(self):
+        self.num_timesteps, self.saved = 0, []
+
+    def save(self, path):
+        self.saved.append(self.num_timesteps)
+
+    def get_vec_normalize_env(self):
+        return None
+
+
+@scaled(60)
+@given(st.integers(1, 64), st.integers(1, 16), st.integers(1, 5000), st.integers(1, 40))
+def test_ppo_checkpoints_fall_on_rollout_boundaries(n_steps, n_envs, checkpoint_freq, rollouts):
+    """Driven as SB3's PPO drives its callbacks (on_rollout_start, then n_steps × on_step, each after n_envs steps),
+    every checkpoint lies on a rollout boundary, none is written before it falls due, and each due one is written
+    at the next rollout start."""
+    from agents.rl.callbacks import RunCheckpoint
+
+    class Run:
+        checkpoints = Path(tempfile.gettempdir())
+
+        def prune_replay_buffers(self, keep):
+            pass
+
+    model, saves = _FakePPO(), []
+    save_freq = max(checkpoint_freq // n_envs, 1)
+    cb = RunCheckpoint(Run(), save_freq, 1, saves.append, at_rollout_start=True)
+    cb.init_callback(model)
+    cb.on_training_start({}, {})
+    rollout = n_steps * n_envs
+    for _ in range(rollouts):
+        cb.on_rollout_start()
+        for _ in range(n_steps):
+            model.num_timesteps += n_envs
+            cb.on_step()
+    assert saves == model.saved and all(n % rollout == 0 for n in saves)
+    due = [k * save_freq * n_envs for k in range(1, rollouts * n_steps // save_freq + 1)]
+    # the k-th checkpoint: at the first rollout start at or after its due step, the last one possibly still pending
+    expected = sorted({-(-d // rollout) * rollout for d in due if -(-d // rollout) * rollout < rollouts * rollout})
+    assert saves == expected
+
+
+@scaled(40)
+@given(st.sampled_from(["env", "obs", "act", "algo", "train"]),
+       st.text("abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=12))
+def test_run_config_refuses_any_unknown_key(section, key):
+    """The one strict reader of training configs and agent folders: an unknown key in any section, or an unknown
+    section, is a ValueError naming it."""
+    from agents.rl.config import RunConfig, load_run_config
+
+    d = load_run_config(None, [], smoke=True).to_dict()
+    assume(key not in d[section] and key not in d)
+    bad = {**d, section: {**d[section], key: 1}}
+    with pytest.raises(ValueError, match=key):
+        RunConfig.from_dict(bad)
+    with pytest.raises(ValueError, match=key):
+        RunConfig.from_dict({**d, key: {}})
+
+
+@scaled(40)
+@given(st.text("abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=12), st.sampled_from(["test-143e-2027",
+                                                                                          "val-115w-2026-eutelsat"]))
+def test_scenario_files_refuse_any_unknown_key(key, base):
+    """A user's scenario file: a shipped one with one key added is refused naming the key."""
+    from dataclasses import fields as dc_fields
+
+    from agents.benchmark.suites import load_scenario
+    from geosk_env.resources import scenario_file
+
+    assume(key not in {f.name for f in dc_fields(GeoSKConfig)})
+    d = yaml.safe_load(scenario_file(base).read_text())
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp, "s.yaml")
+        path.write_text(yaml.safe_dump({**d, key: 1}))
+        with pytest.raises(ValueError, match=key):
+            load_scenario(str(path))

@@ -55,6 +55,7 @@ class RunCheckpoint(CheckpointCallback):
         self.on_save(self.num_timesteps)
 
     def _on_rollout_start(self) -> None:
+        self.num_timesteps = self.model.num_timesteps  # SB3 updates it in on_step only
         self.rollout_start_timesteps = self.num_timesteps
         if self._due:
             self._due = False
