@@ -3,7 +3,7 @@
     python benchmarks/bench_env.py                  # ~1-2 minutes on 2 cores
     python benchmarks/bench_env.py --batch-days 1   # shorter batched runs
 
-Full seed-000 Table 1 force model (EGM96 36×36, Sun, Moon, planets, SRP with conical shadow), Next-ETS, control
+Full Ikenaga et al. (2017) Table 1 force model (EGM96 36×36, Sun, Moon, planets, SRP with conical shadow), Next-ETS, control
 interval 1800 s, terminate_on_exit False (so every episode runs its full length), from two epochs:
 
 * 2024-03-21 (the default; equinox eclipse season: ~3 of the 48 steps a day cross the Earth's shadow, and the

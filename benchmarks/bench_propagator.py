@@ -26,7 +26,7 @@ EPOCH = "2024-03-21T12:00:00Z"
 
 
 def _run(days: float, integ: IntegratorSettings, step: float = 3600.0, repeat: int = 3):
-    fm = ForceModel()  # full seed-000 Table 1 model
+    fm = ForceModel()  # full Ikenaga et al. (2017) Table 1 model
     t_out = np.arange(0.0, days * 86400.0 + 1.0, step)
     prop = Propagator(EPOCH, (0.0, days * 86400.0), fm, Spacecraft(), integ)
     r0, v0 = StationPoint().state_eme2000(prop.epoch, 0.0)

@@ -17,7 +17,7 @@ window:
   lon_halfwidth_deg: 0.1
   lat_halfwidth_deg: 0.1
   radial_halfwidth_m: null     # no radial limit
-gps_noise:                     # 1-sigma, satellite RSW frame (seed 000 Table 3)
+gps_noise:                     # 1-sigma, satellite RSW frame (Ikenaga et al. 2017 Table 3)
   radial_m: 15.0
   along_m: 2.5
   cross_m: 2.5

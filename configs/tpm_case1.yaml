@@ -1,4 +1,4 @@
-# Target point method, seed 000 Case-1 (Table 4 weights, Table 6 times). agents/policies/tpm.py: TPMConfig; unknown keys raise.
+# Target point method, Ikenaga et al. 2017 Case-1 (Table 4 weights, Table 6 times). agents/policies/tpm.py: TPMConfig; unknown keys raise.
 #   from agents.policies.tpm import TargetPointPolicy
 #   env = gym.make("GeoSK-v0", action_mode="pulse", action_frame="EME2000", terminate_on_exit=False)
 #   policy = TargetPointPolicy(env.unwrapped.config, "configs/tpm_case1.yaml")

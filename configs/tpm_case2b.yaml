@@ -1,4 +1,4 @@
-# Target point method, seed 000 Case-2 weights (Table 4) with planning every 0.10 d instead of 0.15 d: the variant that
+# Target point method, Ikenaga et al. 2017 Case-2 weights (Table 4) with planning every 0.10 d instead of 0.15 d: the variant that
 # reproduces Table 7 over a year (docs/baselines.md, 'planning interval'). Otherwise as configs/tpm_case2.yaml.
 #   from agents.policies.tpm import TargetPointPolicy
 #   env = gym.make("GeoSK-v0", action_mode="pulse", action_frame="EME2000", terminate_on_exit=False)

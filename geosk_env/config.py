@@ -79,7 +79,7 @@ class WindowConfig:
 
 @dataclass(frozen=True)
 class GPSNoise:
-    """1σ navigation errors in the satellite's RSW frame (seed 000 Table 3); zero switches a term off."""
+    """1σ navigation errors in the satellite's RSW frame (Ikenaga et al. 2017 Table 3); zero switches a term off."""
 
     radial_m: float = 15.0
     along_m: float = 2.5
@@ -123,7 +123,7 @@ def check_geostationary_station(lat_deg: float, radius_m: float, lat_halfwidth_d
 
 @dataclass(frozen=True)
 class GeoSKConfig:
-    """Every setting of a GeoSK-v0 scenario (see the README's "Using GeoSK-v0" table)."""
+    """Every setting of a GeoSK-v0 scenario (the "Arguments" table of docs/environment.md)."""
 
     station_lon_deg: float = 143.0
     station_lat_deg: float = 0.0

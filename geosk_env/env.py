@@ -119,6 +119,7 @@ class GeoSKEnv(gym.Env):
     | key | default | meaning |
     |---|---|---|
     | station_lon_deg, station_lat_deg, station_radius_m | 143.0, 0.0, 42 165 750 | station point (ITRF, geocentric) |
+    | geostationary | true | refuse a station no GEO orbit keeps (a latitude beyond the latitude window, a radius more than 50 km off 42 164.17 km); false for research beyond GEO |
     | epoch | "2024-03-21T12:00:00Z" | start epoch (ISO UTC) |
     | epoch_range_days | 0 | start epochs drawn in [epoch, epoch + range] |
     | episode_days | 30 | episode length |

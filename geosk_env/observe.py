@@ -1,7 +1,7 @@
 """Observation and diagnostics kernel of GeoSK-v0 (batch-first; the single env calls it with N = 1).
 
 From the true state it builds a GPS navigation fix (true state + Gaussian noise in the satellite's RSW
-frame, seed 000 Table 3) and the observation vector from the FIX and the time only; it also returns the
+frame, Ikenaga et al. 2017 Table 3) and the observation vector from the FIX and the time only; it also returns the
 true diagnostics that go to ``info`` and to the reward.
 """
 from __future__ import annotations
@@ -69,7 +69,7 @@ P_EPOCH_DAYS_J2000_TT = 13
 P_SIZE = 14
 
 
-# the one RSW basis (seed 000 eq. 1); the old private name stays for callers outside geosk_env (agents/nav.py)
+# the one RSW basis (Ikenaga et al. 2017 eq. 1); the old private name stays for callers outside geosk_env (agents/nav.py)
 
 
 @numba.njit(cache=True)

@@ -1,4 +1,4 @@
-"""Longitude–latitude trace inside the station-keeping window (like seed 000 Fig. 7), with matplotlib."""
+"""Longitude–latitude trace inside the station-keeping window (like Ikenaga et al. 2017 Fig. 7), with matplotlib."""
 from __future__ import annotations
 
 import numpy as np

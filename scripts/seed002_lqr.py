@@ -1,12 +1,12 @@
 #!/usr/bin/env python
-"""Seed 002 (Mandı & Salamcı) reproduced: the LQR brings Eutelsat 115 West B from 0.4 km to the station point.
+"""Mandı & Salamcı (Mandı & Salamcı) reproduced: the LQR brings Eutelsat 115 West B from 0.4 km to the station point.
 
     python scripts/seed002_lqr.py --days 7
 
 Scenario ``configs/eutelsat_115wb.yaml`` (2205 kg, 0.165 N, Isp 3500 s, 115°W, start 0.4 km along-track from the
 station point, at rest in the station frame) with the LQR ``configs/lqr_seed002.yaml`` (hold the station point,
 observer with bias estimate, luni-solar feed-forward), in three settings: two-body and noise-free (the seed's
-linear setting), the full Table-1 force model noise-free, and the full model with the seed-000 GPS noise.
+linear setting), the full Table-1 force model noise-free, and the full model with the Ikenaga et al. (2017) GPS noise.
 Prints the distance to the station point over time, when it first stays within 50 m and 5 m, the thrust
 on-time ("burn duration") until then and over the run, ΔV and propellant, beside the seed's 141.6 h, 4.7 m and
 7.5e-4 kg. (The seed's numbers do not agree with each other: 141.6 h at 0.165 N on 2205 kg is 38 m/s of ΔV and
@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     from geosk_env.config import GeoSKConfig
 
     base = GeoSKConfig.from_yaml(ROOT / "configs" / "eutelsat_115wb.yaml")
-    print(f"seed 002: Eutelsat 115 West B from 0.4 km, LQR configs/lqr_seed002.yaml, {a.days:g} days, seed {a.seed}")
+    print(f"Mandı & Salamcı: Eutelsat 115 West B from 0.4 km, LQR configs/lqr_seed002.yaml, {a.days:g} days, seed {a.seed}")
     print("paper: burn 141.6 h, final distance 4.7 m, propellant 7.5e-4 kg")
     for label, over in SETTINGS.items():
         cfg = evaluation_config(base, a.days, **over)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""One uncontrolled year from the 143°E station point under several force models (seed 000 §2.1, Figs. 1–4).
+"""One uncontrolled year from the 143°E station point under several force models (Ikenaga et al. 2017 §2.1, Figs. 1–4).
 
     .venv/bin/python scripts/uncontrolled_year.py --days 365 --out docs/figures
 

@@ -597,7 +597,7 @@ def _info_table_keys() -> dict[str, set[str]]:
 
 
 def test_info_table_lists_every_key_reset_and_step_return():
-    """The env reference's Info table (docstring and README) names every key, with its unit, that reset and step
+    """The env reference's Info table (docstring and docs/environment.md) names every key, with its unit, that reset and step
     return, and no other."""
     table = _info_table_keys()
     env = GeoSKEnv(episode_days=0.1)

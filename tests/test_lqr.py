@@ -1,5 +1,5 @@
 """LQR reference policy (agents/policies/lqr.py): the CW/SS models, the discrete LQR, the policy interface, and closed-loop
-station keeping in GeoSK-v0 on the seed-002 scenario (Eutelsat 115 West B, 0.4 km along-track start)."""
+station keeping in GeoSK-v0 on the Mandı & Salamcı scenario (Eutelsat 115 West B, 0.4 km along-track start)."""
 from __future__ import annotations
 
 import math

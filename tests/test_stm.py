@@ -19,8 +19,8 @@ from geosk_env.dynamics.station import StationPoint
 
 EPOCH = "2024-03-21T12:00:00Z"
 DAY = 86400.0
-T1, T2 = 0.15 * DAY, 0.35 * DAY  # seed 000 Table 6: Δt1, Δt2
-Q2 = np.diag([5.0e10, 5.0e10, 4.0e10])  # seed 000 Table 4, Case-2
+T1, T2 = 0.15 * DAY, 0.35 * DAY  # Ikenaga et al. 2017 Table 6: Δt1, Δt2
+Q2 = np.diag([5.0e10, 5.0e10, 4.0e10])  # Ikenaga et al. 2017 Table 4, Case-2
 R2 = S2 = np.diag([1.0, 1.0, 2.0])
 
 

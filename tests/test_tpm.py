@@ -1,5 +1,5 @@
 """Target point method policy (agents/policies/tpm.py): configuration, the drift form of eq. (5), the policy interface, and
-closed-loop station keeping in GeoSK-v0 (seed 000 scenario, Case 2, full force model, GPS noise, 5 days)."""
+closed-loop station keeping in GeoSK-v0 (Ikenaga et al. 2017 scenario, Case 2, full force model, GPS noise, 5 days)."""
 from __future__ import annotations
 
 from pathlib import Path

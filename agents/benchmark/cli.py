@@ -23,7 +23,7 @@ user's files in the same formats (configs/suites.yaml, configs/scenarios/*.yaml)
 run of the protocol (a shipped suite, each scenario's own length, seeds 0,1,2) is labelled "not a benchmark
 result" in every report (agents/benchmark/protocol.py).
 
-Without ``--suite`` / ``--scenario`` every policy runs the same scenario — the env config ``--config`` (default: GeoSK-v0's defaults, the seed-000 case
+Without ``--suite`` / ``--scenario`` every policy runs the same scenario — the env config ``--config`` (default: GeoSK-v0's defaults, the Ikenaga et al. (2017) case
 at 143°E from 2024-03-21 12:00 UTC, full force model, GPS noise) for ``--days`` from ``--epoch``, without
 termination on a window exit — once per noise seed (the env seed: the same injection error and GPS noise for every
 policy). A trained agent flies it too (its navigation filter rebuilt for the scenario's station, spacecraft, window

@@ -1,6 +1,6 @@
 """One evaluation episode of a policy in GeoSK-v0: the scenario, the per-step trace, the episode loop.
 
-The scenario is one :class:`GeoSKConfig` (default: the seed-000 case, 143°E from 2024-03-21 12:00 UTC, full
+The scenario is one :class:`GeoSKConfig` (default: the Ikenaga et al. (2017) case, 143°E from 2024-03-21 12:00 UTC, full
 force model, GPS noise) with ``episode_days`` = the evaluation length, ``epoch_range_days = 0`` and
 ``terminate_on_exit = False`` (a violation is counted, the run goes on). The env seed is the noise seed: with the
 same seed every policy gets the same injection error and the same GPS noise sequence (the env draws both from its

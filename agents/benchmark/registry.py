@@ -12,7 +12,7 @@ injection error and the same GPS noise sequence.
 Names (:data:`BASELINES`):
 
 ==============  ================================================================================================
-``tpm-case1``   target point method, seed 000 Table 4 Case 1 (``configs/tpm_case1.yaml``)
+``tpm-case1``   target point method, Ikenaga et al. 2017 Table 4 Case 1 (``configs/tpm_case1.yaml``)
 ``tpm-case2``   Case 2 (``configs/tpm_case2.yaml``)
 ``tpm-case3``   Case 3 (``configs/tpm_case3.yaml``)
 ``tpm-caseNb``  the same weights, planning every 0.10 d instead of Table 6's 0.15 d (``configs/tpm_caseNb.yaml``)
@@ -92,7 +92,7 @@ def _tpm(case: int, variant: str = "") -> BaselineSpec:
         return TargetPointPolicy(cfg, packaged_config(f"tpm_case{case}{variant}.yaml"))
 
     extra = ", planning every 0.10 d" if variant == "b" else ""
-    return BaselineSpec(f"target point method, seed 000 Case {case}{extra}", dict(TPM_ENV), build)
+    return BaselineSpec(f"target point method, Ikenaga et al. 2017 Case {case}{extra}", dict(TPM_ENV), build)
 
 
 def _lqr_builder(model: str, observer: bool) -> Callable[[GeoSKConfig], Policy]:

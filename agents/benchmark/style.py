@@ -23,7 +23,7 @@ BUILTIN_STYLES: dict[str, dict[str, Any]] = {
     "mpc-lat022": {"color": _C["indigo"], "marker": "d", "ls": "--"},
     "ppo": {"color": _C["blue"], "marker": "o", "ls": "-"},
     "sac": {"color": _C["red"], "marker": "s", "ls": "-"},
-    # the target point method (seed 000's cases), plain and behind the filter
+    # the target point method (Ikenaga et al. 2017's cases), plain and behind the filter
     "tpm-case1": {"color": _C["green"], "marker": "^", "ls": "-"},
     "tpm-case2": {"color": _C["orange"], "marker": "v", "ls": "-"},
     "tpm-case3": {"color": _C["purple"], "marker": "<", "ls": "-"},

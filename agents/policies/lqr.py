@@ -1,4 +1,4 @@
-"""LQR station keeping on the Clohessy–Wiltshire / Schweighart–Sedwick relative-motion models (seed 002).
+"""LQR station keeping on the Clohessy–Wiltshire / Schweighart–Sedwick relative-motion models (Mandı & Salamcı).
 
 Relative motion of the satellite with respect to a virtual leader on the circular station orbit (the station
 point), in the leader's frame x radial, y along-track, z cross-track — the station RSW frame of the observations
@@ -10,9 +10,9 @@ action is the thrust fraction a = m·u/F, norm-saturated at 1 (the thruster limi
 Models (continuous A, ẋ = A x + B u; the code of the model, its discretization, the observer gain and the station
 point's acceleration is :mod:`agents.policies.relmotion`, shared with the navigation filter):
 
-* Clohessy–Wiltshire (seed 002 eqs. 6–13; Vallado 2013 §6.8), ω = the station's inertial angular rate
+* Clohessy–Wiltshire (Mandı & Salamcı eqs. 6–13; Vallado 2013 §6.8), ω = the station's inertial angular rate
   2π/sidereal day = 7.2921159e-5 rad/s:  ẍ − 2ωẏ − 3ω²x = u_x,  ÿ + 2ωẋ = u_y,  z̈ + ω²z = u_z.
-* Schweighart–Sedwick J2 (seed 002 eqs. 21–24; Schweighart & Sedwick, JGCD 25(6), 2002):
+* Schweighart–Sedwick J2 (Mandı & Salamcı eqs. 21–24; Schweighart & Sedwick, JGCD 25(6), 2002):
   ẍ − 2cωẏ − (5c² − 2)ω²x = u_x,  ÿ + 2cωẋ = u_y,  z̈ + (3c² − 2)ω²z = u_z, with
   c = √(1 + s), s = 3 J₂ R_E² / (8 r_ref²) · (1 + 3 cos 2i_ref). The seed's eq. 24 is garbled (a stray μ and 3/2
   for 3/8); this is the form of Schweighart & Sedwick. J₂ = −√5·C̄₂₀ of EGM96 (C̄₂₀ = −0.484165371736e-3, the
@@ -25,14 +25,14 @@ Discretization: exact zero-order hold over the control interval Δt (the env hol
 Discrete LQR, J = Σ xᵀQx + uᵀRu:
 
 * steady state: S from scipy.linalg.solve_discrete_are, K = (R + BᵀSB)⁻¹BᵀSA;
-* finite horizon N (``horizon_steps`` > 0): the backward Riccati recursion (seed 002 eqs. 17–20; its eq. 18 is
+* finite horizon N (``horizon_steps`` > 0): the backward Riccati recursion (Mandı & Salamcı eqs. 17–20; its eq. 18 is
   garbled, the textbook form is used — Lewis, Vrabie & Syrmos, *Optimal Control*, 3rd ed., §2.2):
   S_N = Q_f,  K_k = (R + BᵀS_{k+1}B)⁻¹BᵀS_{k+1}A,  S_k = Q + AᵀS_{k+1}A − AᵀS_{k+1}B (R + BᵀS_{k+1}B)⁻¹BᵀS_{k+1}A,
   and u_k = −K_k x_k; after the horizon the steady-state gain is used. Q_f = Q by default.
 
 Weights (Bryson's rule): Q = diag(1/σ_pos², 1/σ_pos², 1/σ_pos², 1/σ_vel² ×3), R = I/σ_acc².
 
-Navigation (``observer: true``, default): the GPS fix is noisy (seed 000 Table 3: 15 m radial, 2.5 m, 2.5 m,
+Navigation (``observer: true``, default): the GPS fix is noisy (Ikenaga et al. 2017 Table 3: 15 m radial, 2.5 m, 2.5 m,
 0.05 m/s per axis per fix — the velocity noise alone, fed straight back, would command ~0.05 m/s of ΔV per step),
 so the policy runs a constant-gain (steady-state Kalman) observer on the discrete CW/SS model, augmented with a
 constant-acceleration bias d (3 states, random walk): z = (x, d), z⁺ = [[Φ, Γ], [0, I]] z + [Γ; 0] u. The bias
@@ -117,7 +117,7 @@ def finite_horizon_gains(ad: np.ndarray, bd: np.ndarray, q: np.ndarray, r: np.nd
 class LQRConfig(ConfigIO):
     """Settings of :class:`LQRPolicy` (``configs/lqr.yaml`` lists them all; unknown keys raise ValueError).
 
-    Defaults are tuned for the seed-002 scenario (Eutelsat 115 West B, Δt = 1800 s) with the seed-000 GPS noise:
+    Defaults are tuned for the Mandı & Salamcı scenario (Eutelsat 115 West B, Δt = 1800 s) with the Ikenaga et al. (2017) GPS noise:
     a gentle loop (closed-loop time constants of several hours, i.e. many fixes) behind the bias-estimating
     observer; see the module docstring.
     """
@@ -139,7 +139,7 @@ class LQRConfig(ConfigIO):
     min_sigma_m: float = 1.0               # floors on the GPS sigmas used by the observer (noise-free runs)
     min_sigma_mps: float = 1.0e-3
     feedforward: bool = True               # cancel the modelled hover acceleration of the reference point
-    reference: str = "station"             # "station": hold the station point (seed 002); "natural": the leader
+    reference: str = "station"             # "station": hold the station point (Mandı & Salamcı); "natural": the leader
                                            # on the synchronous circular orbit of the model at the station longitude
 
     CONFIG_NAME = "LQR config"

@@ -5,7 +5,7 @@
 >>> obs, info = env.reset(seed=0); policy.reset()
 >>> action, state = policy.predict(obs)       # state[:9]: the filtered (x, y, z, ẋ, ẏ, ż, d_R, d_S, d_W)
 
-Why: the GPS fix's velocity noise (seed 000 Table 3: 0.05 m/s per axis per fix) is larger than what one control
+Why: the GPS fix's velocity noise (Ikenaga et al. 2017 Table 3: 0.05 m/s per axis per fix) is larger than what one control
 step can change (75 mN on 4 500 kg over 1 800 s: 0.03 m/s), and a policy that plans from a single fix (the target
 point method propagates it 0.35 d ahead: 0.05 m/s is ~1.5 km there) puts that noise in its plan. The positions are
 precise (15 m radial, 2.5 m along-track and cross-track), so a filter on a dynamical model recovers the velocity

@@ -1,12 +1,12 @@
-"""The relative-motion model every policy and the navigation filter share (one home; seed 002, seed 000).
+"""The relative-motion model every policy and the navigation filter share (one home; Mandı & Salamcı; Ikenaga et al. 2017).
 
 Relative motion of the satellite with respect to the station point (a virtual leader on the circular station orbit),
 in the leader's frame x radial, y along-track, z cross-track — the station RSW frame of the observations. State
 x = (x, y, z, ẋ, ẏ, ż) [m, m/s] with the velocity seen in the ROTATING frame; input u an ACCELERATION [m/s²]
 (B = [0; I₃]).
 
-* :func:`ss_matrices` / :func:`cw_matrices` — continuous (A, B) of Schweighart–Sedwick J2 (seed 002 eqs. 21–24;
-  Schweighart & Sedwick, JGCD 25(6), 2002) and Clohessy–Wiltshire (seed 002 eq. 13; Vallado 2013 §6.8);
+* :func:`ss_matrices` / :func:`cw_matrices` — continuous (A, B) of Schweighart–Sedwick J2 (Mandı & Salamcı eqs. 21–24;
+  Schweighart & Sedwick, JGCD 25(6), 2002) and Clohessy–Wiltshire (Mandı & Salamcı eq. 13; Vallado 2013 §6.8);
   :func:`ss_c` the SS factor c; :func:`cw_closed_form` the analytic CW solution (Vallado 2013 eq. 6-66).
 * :func:`discretize_zoh` — exact zero-order hold, one matrix exponential of [[A, B], [0, 0]]·Δt.
 * :func:`bias_observer` — the constant-gain (steady-state Kalman) observer of the discrete model augmented with a

@@ -1,4 +1,4 @@
-"""Target point method (seed 000 §3, after Howell & Pernicka 1993): the planning math as pure functions.
+"""Target point method (Ikenaga et al. 2017 §3, after Howell & Pernicka 1993): the planning math as pure functions.
 
 All vectors are in EME2000 and SI units: positions [m], velocities and ΔV [m/s]. Φ(t_b, t_a) are 6×6
 state transition matrices of the state (r, v) (e.g. from

@@ -1,4 +1,4 @@
-"""Target point method (TPM) station keeping for GeoSK-v0 (seed 000 §3–4; Howell & Pernicka 1993).
+"""Target point method (TPM) station keeping for GeoSK-v0 (Ikenaga et al. 2017 §3–4; Howell & Pernicka 1993).
 
 Required env settings (checked at construction, ValueError otherwise):
 
@@ -105,7 +105,7 @@ def tpm_delta_v_drift(b1t, b2t, d1, d2, Q, R, S) -> np.ndarray:
 class TPMConfig(ConfigIO):
     """Settings of :class:`TargetPointPolicy` (``configs/tpm_case{1,2,3}.yaml``; unknown keys raise ValueError).
 
-    Defaults: seed 000 Case 2 (Table 4) and Table 6.
+    Defaults: Ikenaga et al. 2017 Case 2 (Table 4) and Table 6.
     """
 
     CONFIG_NAME = "TPM config"

@@ -107,7 +107,7 @@ FRAME_EME2000 = 1
 def thrust_direction_eme2000_nb(r, v, frame, d1, d2, d3, out_dir):
     """Unit thrust direction in EME2000 from components (d1, d2, d3) in ``frame`` (already normalized).
 
-    RSW (seed 000 eq. 1, :func:`rsw.rsw_axes_nb`) of the instantaneous osculating state.
+    RSW (Ikenaga et al. 2017 eq. 1, :func:`rsw.rsw_axes_nb`) of the instantaneous osculating state.
     """
     if frame == FRAME_EME2000:
         out_dir[0] = d1

@@ -4,7 +4,7 @@
 >>> prop = P.Propagator("2024-03-21T12:00:00Z", span_s=(0.0, 30 * 86400.0))
 >>> traj = prop.propagate(r0_eme2000, v0_eme2000, 4500.0, t_out=np.arange(0, 30 * 86400 + 1, 600.0))
 
-The model (seed 000, Table 1): EGM96 degree × order in ITRF, Sun, Moon, eight planets and Pluto from
+The model (Ikenaga et al. 2017, Table 1): EGM96 degree × order in ITRF, Sun, Moon, eight planets and Pluto from
 DE405, cannonball SRP with a conical Earth shadow, low thrust with mass depletion. Every term can be
 switched off through :class:`ForceModel`.
 """
@@ -58,7 +58,7 @@ def parse_bodies(bodies: str | Iterable[str]) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class ForceModel:
-    """Which perturbations act (the central term −GM r/r³ always does). Default: seed 000 Table 1."""
+    """Which perturbations act (the central term −GM r/r³ always does). Default: Ikenaga et al. 2017 Table 1."""
 
     degree: int = 36
     order: int = 36
@@ -100,15 +100,15 @@ class ForceModel:
 
 
 FORCE_MODEL_PRESETS: dict[str, ForceModel] = {
-    "full": ForceModel(),  # seed 000 Table 1
+    "full": ForceModel(),  # Ikenaga et al. 2017 Table 1
     "sun-moon": ForceModel(bodies=("sun", "moon")),
     "j2": ForceModel(degree=2, order=0, bodies=(), srp=False),
     "two-body": ForceModel(degree=0, order=0, bodies=(), srp=False),
 }
 
 
-# Propellant loads of the presets. Neither seed paper gives one (seed 000 Table 5 lists m0, F, Isp, area, Cr;
-# seed 002 Table 1 mass, thruster, Isp), so both are the xenon for a 15-year station-keeping life on station:
+# Propellant loads of the presets. Neither paper gives one (Ikenaga et al. 2017 Table 5 lists m0, F, Isp, area, Cr;
+# Mandı & Salamcı Table 1 mass, thruster, Isp), so both are the xenon for a 15-year station-keeping life on station:
 # m_p = m0 (1 − exp(−ΔV / (Isp g0))) with ΔV = 15 yr × 75 m/s/yr = 1 125 m/s. 75 m/s/yr is what this benchmark's
 # low-thrust controllers spend over a year at ±0.1° (65–76 m/s/yr: docs/baselines.md, docs/rl.md; impulsive
 # chemical station-keeping needs 45–55 m/s/yr, almost all north–south: Soop, Handbook of Geostationary Orbits,
@@ -125,7 +125,7 @@ EUTELSAT_115WB_PROPELLANT_KG = 75.0
 
 @dataclass(frozen=True)
 class Spacecraft:
-    """Mass properties, SRP cannonball and thruster. Default: Next-ETS (seed 000 Table 5).
+    """Mass properties, SRP cannonball and thruster. Default: Next-ETS (Ikenaga et al. 2017 Table 5).
 
     ``mass_kg`` is the mass at the start (wet); ``propellant_kg`` (< ``mass_kg``) the usable propellant in it,
     so the dry mass is ``mass_kg − propellant_kg``: the integrator switches the thrust off when the mass
@@ -171,10 +171,10 @@ class Spacecraft:
 
 
 SPACECRAFT_PRESETS: dict[str, Spacecraft] = {
-    # JAXA Next Engineering Test Satellite (seed 000, Table 5); propellant load: see NEXT_ETS_PROPELLANT_KG
+    # JAXA Next Engineering Test Satellite (Ikenaga et al. 2017, Table 5); propellant load: see NEXT_ETS_PROPELLANT_KG
     "next-ets": Spacecraft(mass_kg=4500.0, area_m2=100.0, cr=1.3, thrust_n=0.075, isp_s=1544.0,
                            propellant_kg=NEXT_ETS_PROPELLANT_KG),
-    # Eutelsat 115 West B (seed 002, Table 1: 2205 kg, XIPS 0.165 N, Isp 3500 s). The seed gives no SRP
+    # Eutelsat 115 West B (Mandı & Salamcı, Table 1: 2205 kg, XIPS 0.165 N, Isp 3500 s). The paper gives no SRP
     # area; 50 m^2 / Cr 1.3 is our assumption for a Boeing 702SP with its arrays (documented in the README).
     "eutelsat-115wb": Spacecraft(mass_kg=2205.0, area_m2=50.0, cr=1.3, thrust_n=0.165, isp_s=3500.0,
                                  propellant_kg=EUTELSAT_115WB_PROPELLANT_KG),
@@ -213,7 +213,7 @@ class IntegratorSettings:
 class ThrustArc:
     """Constant thrust from ``start_s`` to ``end_s`` (s after the epoch) along ``direction`` in ``frame``.
 
-    ``frame`` 'RSW': radial, along-track, cross-track of the instantaneous state (seed 000 eq. 1);
+    ``frame`` 'RSW': radial, along-track, cross-track of the instantaneous state (Ikenaga et al. 2017 eq. 1);
     'EME2000': inertial. The direction is normalized here.
     """
 

@@ -1,6 +1,6 @@
 """The RSW (radial, along-track, cross-track) basis of a state: the one implementation used everywhere.
 
-Seed 000 eq. 1: R̂ = r/|r|, Ŵ = r × v/|r × v|, Ŝ = Ŵ × R̂. Rows R̂, Ŝ, Ŵ form the matrix B with
+Ikenaga et al. 2017 eq. 1: R̂ = r/|r|, Ŵ = r × v/|r × v|, Ŝ = Ŵ × R̂. Rows R̂, Ŝ, Ŵ form the matrix B with
 u_rsw = B · u_eme2000 and u_eme2000 = Bᵀ · u_rsw. The thrust direction (``forces.py``), the observation and
 GPS-noise frames (``observe.py``) and the station deviations (``station.py``) all call :func:`rsw_axes_nb`.
 """

@@ -1,9 +1,9 @@
 """Station geometry: the station point, longitude/latitude/radius of a state, RSW deviations.
 
 The station point is fixed in ITRF (geocentric latitude, east longitude, radius; default 0°N 143°E,
-42 165.75 km, seed 000 §3). Its EME2000 state at any time comes from the ITRF→EME2000 transformation,
+42 165.75 km, Ikenaga et al. 2017 §3). Its EME2000 state at any time comes from the ITRF→EME2000 transformation,
 velocity included (the point is at rest in ITRF). Deviations are expressed in the station's RSW frame
-(seed 000 eq. 1, applied to the target point's state: "target point centered coordinate system").
+(Ikenaga et al. 2017 eq. 1, applied to the target point's state: "target point centered coordinate system").
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
-"""State transition matrix Φ(t, t0) of the propagator's dynamics (seed 000 §3, eq. 2), frame EME2000.
+"""State transition matrix Φ(t, t0) of the propagator's dynamics (Ikenaga et al. 2017 §3, eq. 2), frame EME2000.
 
 Φ(t, t0) = ∂x(t)/∂x(t0) for the 6-state x = (r [m], v [m/s]) in EME2000, mass held fixed and no thrust.
-Blocks (seed 000 eq. 2)::
+Blocks (Ikenaga et al. 2017 eq. 2)::
 
     Φ = [[A, B],      A = ∂r/∂r0 [-],   B = ∂r/∂v0 [s]
          [C, D]]      C = ∂v/∂r0 [1/s], D = ∂v/∂v0 [-]
@@ -251,7 +251,7 @@ def symplectic_defect(phi: np.ndarray, r0_norm_m: float, gm: float = GM_EARTH_EG
 
 
 def block_relative_errors(phi: np.ndarray, phi_ref: np.ndarray) -> dict[str, float]:
-    """‖Φ_blk − Φ_ref,blk‖_max / ‖Φ_ref,blk‖_max for the blocks A, B, C, D (seed 000 eq. 2)."""
+    """‖Φ_blk − Φ_ref,blk‖_max / ‖Φ_ref,blk‖_max for the blocks A, B, C, D (Ikenaga et al. 2017 eq. 2)."""
     out = {}
     for name, (i, j) in {"A": (0, 0), "B": (0, 3), "C": (3, 0), "D": (3, 3)}.items():
         ref = phi_ref[..., i:i + 3, j:j + 3]
