@@ -5,6 +5,8 @@ horizon_days: 1.0        # prediction/control horizon (N = 48 intervals of 1800 
 replan_hours: 3.0        # re-plan every 3 h (6 control intervals of 1800 s); 1.5 h or 6 h: ΔV within 0.2 %
 target_fraction: 0.5     # error target = 0.5 x the window half-widths (±0.05° in the default ±0.1° window) ...
 nav_margin_deg: 0.004    # ... minus this margin for navigation and prediction error (max errors over a year: 0.0460°)
+lon_target_fraction: null    # per-axis targets instead of target_fraction (null: target_fraction);
+lat_target_fraction: null    # mpc_lat022.yaml holds latitude to 0.26 x the half-width (±0.022°)
 slack_weight: 10.0       # cost of 1 m of target violation per sample, in mm/s of Δv (L1 slack: always feasible)
 planning_force_model: null   # null: the env's own force model for the free-motion prediction
 planning_rtol: 1.0e-10

@@ -1,4 +1,4 @@
-# The true-state controller `oracle` (agents/policies/oracle.py): a bound, not a competitor. It reads the env's true
+# The true-state controller `oracle` (agents/policies/oracle.py): a reference, not a bound and not ranked. It reads the env's true
 # state (agents.benchmark.episodes.run_episode's truth hook) and flies two cross-track arcs a day with the in-plane
 # corrections folded in. Keys: agents.policies.oracle.OracleConfig.
 error_target_deg: 0.05   # |longitude| and |latitude| errors it plans to hold (the issue-12 target)

@@ -115,7 +115,8 @@ def finite_horizon_gains(ad: np.ndarray, bd: np.ndarray, q: np.ndarray, r: np.nd
 # ----------------------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class LQRConfig(ConfigIO):
-    """Settings of :class:`LQRPolicy` (``configs/lqr.yaml`` lists them all; unknown keys raise ValueError).
+    """Settings of :class:`LQRPolicy`; the defaults are ``configs/lqr_seed002.yaml`` (every key shown, tested equal),
+    and ``configs/lqr.yaml`` (the benchmark's ``lqr``) overrides seven of them. Unknown keys raise ValueError.
 
     Defaults are tuned for the Mandı & Salamcı scenario (Eutelsat 115 West B, Δt = 1800 s) with the Ikenaga et al. (2017) GPS noise:
     a gentle loop (closed-loop time constants of several hours, i.e. many fixes) behind the bias-estimating

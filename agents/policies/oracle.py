@@ -61,7 +61,7 @@ ORACLE_ENV = {"action_mode": "pulse", "action_frame": "RSW"}
 
 @dataclass(frozen=True)
 class OracleConfig(ConfigIO):
-    """Settings of the true-state controller (defaults: the issue-12 yardstick, errors within ±0.05°)."""
+    """Settings of the true-state controller (defaults: ``configs/oracle.yaml``, tested equal; errors within ±0.05°)."""
 
     error_target_deg: float = 0.05    # the |longitude| and |latitude| error the controller plans to hold
     ecc_fraction: float = 0.6         # share of the longitude target given to the ±2e libration

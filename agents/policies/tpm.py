@@ -103,9 +103,9 @@ def tpm_delta_v_drift(b1t, b2t, d1, d2, Q, R, S) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TPMConfig(ConfigIO):
-    """Settings of :class:`TargetPointPolicy` (``configs/tpm_case{1,2,3}.yaml``; unknown keys raise ValueError).
+    """Settings of :class:`TargetPointPolicy` (``configs/tpm_case{1,2,3}[b].yaml``; unknown keys raise ValueError).
 
-    Defaults: Ikenaga et al. 2017 Case 2 (Table 4) and Table 6.
+    Defaults: Ikenaga et al. 2017 Case 2 (Table 4) and Table 6, i.e. ``configs/tpm_case2.yaml`` (tested equal).
     """
 
     CONFIG_NAME = "TPM config"
