@@ -7,7 +7,7 @@
 
 Prints, per policy, the wall time of the run and its split between the policy (planning: the target point
 method's free-drift + STM propagations; the MPC's free-motion propagation and conic solves) and the env steps, and
-the ratio to the criterion (≤ 30 s for a one-year target-point run, issue 4; ≤ 60 s for the MPC, issue 12). Runs in this process, one after the other, after a warm-up that compiles or loads
+the ratio to the criterion (≤ 30 s for a one-year target-point run; ≤ 60 s for the MPC). Runs in this process, one after the other, after a warm-up that compiles or loads
 the numba kernels. This machine shares its cores: repeat and quote ranges; the ``cpu s/yr`` column (this process's CPU
 time, single-threaded) is the one-core figure that other processes on the machine disturb least.
 """

@@ -10,7 +10,7 @@ every call of the planner is recorded (free longitude/latitude errors and the th
 is then solved by two ConvexPlanner objects side by side, interleaved, ``--repeat`` times (the minimum CPU time of
 the whole set is kept; this machine shares its cores):
 
-* ``old``: the formulation and settings before issue 13's speed work — positions in metres, the full state δ_k
+* ``old``: the formulation and settings before the program was scaled — positions in metres, the full state δ_k
   (positions and velocities) in the dynamics rows, Clarabel's default iterative refinement (10 steps),
   ``solver_tol`` from configs/mpc.yaml (``ConvexPlanner(..., pos_unit=1, position_only=False, refine_max_iter=10)``);
 * ``new``: as the policy builds it now (positions in km, velocities eliminated, ``solver_refine_max_iter`` from

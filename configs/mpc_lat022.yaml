@@ -4,7 +4,7 @@
 horizon_days: 1.0        # prediction/control horizon (N = 48 intervals of 1800 s); 2 d / 4 d: ΔV −0.4 % / −0.5 % over a year at 2.2× / 4.9× the time
 replan_hours: 3.0        # re-plan every 3 h (6 control intervals of 1800 s); 1.5 h or 6 h: ΔV within 0.2 %
 target_fraction: 0.5     # longitude: ±0.05° − 0.004°, as configs/mpc.yaml
-lat_target_fraction: 0.26   # latitude: 0.26 × 0.1° − 0.004° = ±0.022°, the released PPO's largest latitude error (try 89)
+lat_target_fraction: 0.26   # latitude: 0.26 × 0.1° − 0.004° = ±0.022°, the released PPO's largest latitude error
 nav_margin_deg: 0.004    # subtracted from both targets for navigation and prediction error
 slack_weight: 10.0       # cost of 1 m of target violation per sample, in mm/s of Δv (L1 slack: always feasible)
 planning_force_model: null   # null: the env's own force model for the free-motion prediction

@@ -1,19 +1,19 @@
 # SAC on GeoSK-v0: `python train.py --config configs/sac.yaml`. Every key shown; docs/training.md explains them.
 # Override any key on the command line: --set algo.learning_rate=1e-4 --set env.episode_days=30
-env:                          # GeoSK-v0 keyword arguments (README "Arguments"); the rest keep the env defaults
+env:                          # GeoSK-v0 keyword arguments (docs/environment.md "Arguments"); the rest keep the env defaults
   epoch: "2024-03-21T12:00:00Z"
   epoch_range_days: 365.0     # start epochs over a year: every Sun/Moon geometry and eclipse season
   episode_days: 120.0         # inclination grows ~0.9 deg/yr: uncontrolled, the latitude leaves at ~40 days;
                               # 60-day episodes trained a policy that lost latitude at day 67 of a year
   terminate_on_exit: true     # leaving the window ends the episode (with reward.exit_penalty)
-  reward:                     # GeoSK-v0 reward terms (README "Rewards"); outside_weight 2, exit_penalty 10 kept
+  reward:                     # GeoSK-v0 reward terms (docs/environment.md "Rewards"); outside_weight 2, exit_penalty 10 kept
     alive: 3.0                # above the worst per-step dV cost (2.5): with 1, the shaped reward taught SAC to leave
     dv_weight: 2.5            # PPO's weight; the env default (1) let the released 2026-12-15 SAC spend 7.7x the ideal
     deviation_weight: 4.0     # x^2 cost from the station point on (deviation_free 0), 4 at the edge in latitude ...
-    lon_factor: 0.5           # ... and 2 in longitude: weight 2 on both held 0.033 deg / 0.050 deg (docs/rl.md try 33)
+    lon_factor: 0.5           # ... and 2 in longitude: weight 2 on both held 0.033 deg / 0.050 deg (docs/rl.md)
     deviation_free: 0.0
     band: 0.3                 # each axis beyond 0.3 of the half-width (0.03 deg) costs band_weight per step: the
-    band_weight: 2.0          # released SAC, try 108, holds 0.029 deg in latitude (weight 1: 0.055 deg; docs/rl.md 104-109)
+    band_weight: 2.0          # the released SAC holds 0.029 deg in latitude (weight 1: 0.055 deg; docs/rl.md)
 obs:                          # what the network sees; the same pipeline runs at evaluation (agents/rl/obs.py)
   filter: kalman              # constant-gain CW filter: the GPS velocity noise (0.05 m/s) would swamp obs[3:6]
   mask: [time_frac, propellant_used]   # set to 0: both depend on the episode length (evaluation runs a year)
@@ -38,7 +38,7 @@ act:                          # network action -> env action; the same transform
 algo:                         # any keyword of SB3's SAC (the run's config.yaml lists them all); shown: ours
   name: sac
   policy: MlpPolicy
-  learning_rate: 1.0e-4       # 3e-4 peaked at 200 k steps and fell (docs/rl.md try 28); 1e-4 still rose at 500 k
+  learning_rate: 1.0e-4       # 3e-4 peaked at 200 k steps and fell (docs/rl.md); 1e-4 still rose at 500 k
   buffer_size: 300000         # ~60 MB in memory and in the replay-buffer checkpoint
   learning_starts: 10000
   batch_size: 256
@@ -78,6 +78,6 @@ train:
   log_interval: 1
   progress_bar: true
   smooth_arcs: 10.0           # lambda > 0 (needs act.w_phase): CAPS loss on the arc commands over the replay pairs (0: off);
-                              # without it the arc SAC left the window (try 103); the PPO's 100 / 30 froze it (try 99)
+                              # without it the arc SAC left the window; the PPO's 100 / 30 froze it
   smooth_s: 3.0               # lambda_S > 0: the same on the S output (0: off)
   smooth_after_days: 1.0      # leaves out pairs younger than this (reads obs episode_age: needs obs.age_days >= it)

@@ -1,4 +1,4 @@
-"""End-to-end checks, without Orekit, of two things only the Orekit comparison used to catch (issue 10 item 11):
+"""End-to-end checks, without Orekit, of two things only the Orekit comparison used to catch:
 
 * the ephemeris time argument: the force model's Sun and Moon at a propagator time t (TT seconds after a UTC
   epoch) are DE405 at the TDB instant of t — checked through ``Propagator.acceleration`` against jplephem evaluated

@@ -1,4 +1,4 @@
-"""Failure modes of GeoSK-v0 under misuse and hostile input (issue 10, items 5-7): each test fails on the code
+"""Failure modes of GeoSK-v0 under misuse and hostile input (docs/reliability.md): each test fails on the code
 before the fix (stated per test).
 
 * no step beyond the episode's span: before reset, after the episode ended, two threads at once, vector rows;

@@ -1,4 +1,4 @@
-"""Nothing lost, nothing silently wrong (issue 10, items 1-4; docs/reliability.md):
+"""Nothing lost, nothing silently wrong (docs/reliability.md, "Evaluation and training"):
 
 1. every policy flies the scenario that was asked for (a trained agent too), recorded per run in metrics.json;
 2. a finished training run is never overwritten by ``train.py --resume``; new runs get distinct folders;

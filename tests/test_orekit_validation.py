@@ -13,7 +13,7 @@ Tolerances:
 * frames: < 0.1 m at GEO radius (0.5 mas) and < 1e-5 m/s.
 * gravity: 1e-12 relative to the total acceleration (issue criterion).
 * ephemeris: < 1 m (issue criterion; both read the same DE405 coefficients).
-* same ITRF point (issue 10 item 9): the CLI from ``--target-lon`` vs Orekit started from the same point at
+* same ITRF point: the CLI from ``--target-lon`` vs Orekit started from the same point at
   rest in its ITRF, simple and tidal EOP: < 1 m after 30 days; the point's velocity to 3e-8 m/s; the
   sub-daily EOP terms to 0.01 uas / 1 ns / 10 ns of LOD (reasons in the tests).
 """
@@ -152,7 +152,7 @@ def _body_position(prop: Propagator, t_s: float, body: str) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------------------------
-# Same ITRF point, same trajectory (issue 10 item 9), and the sub-daily EOP against Orekit's
+# Same ITRF point, same trajectory, and the sub-daily EOP against Orekit's
 
 from geosk_env import propagate as cli  # noqa: E402
 from geosk_env.dynamics import eop_subdaily  # noqa: E402

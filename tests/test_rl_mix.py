@@ -114,7 +114,7 @@ def _trained_params(sets: list[str]) -> list[torch.Tensor]:
 
 
 def test_without_the_key_training_is_unchanged():
-    """No ``env_mix`` (null, the TrainSettings default; configs/ppo.yaml sets a mix since try 65): the envs of
+    """No ``env_mix`` (null, the TrainSettings default; configs/ppo.yaml sets a mix): the envs of
     :func:`make_vec_env` as before; a PPO trained on it equals, parameter for parameter, one trained on the one-group
     mix of ``env:`` and on the same envs split in two groups (the mix is transparent to SB3: VecNormalize,
     VecMonitor, the rollout buffer and the seeding)."""

@@ -1,7 +1,7 @@
 """scripts/start_drift.py: the CW account of the start state's drift, against the propagator.
 
 The episode starts at the station point at rest in ITRF; the station radius is not the synchronous radius, so the
-state drifts (docs/rl.md, tries 58-61). On the two-body and J2 models, where the script's modelled radial
+state drifts (docs/rl.md). On the two-body and J2 models, where the script's modelled radial
 acceleration is the whole in-plane perturbation, a 4-day coasting run must show the CW drift rate and libration.
 Tolerances: 1 % on the drift and 3 % on the libration (the CW model is linear in δa/a ~ 1e-4, and the fit of a
 line plus one daily harmonic to 4 days absorbs the rest).

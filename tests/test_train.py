@@ -115,7 +115,7 @@ def test_default_configs_list_every_key():
         cfg = load_run_config(REPO / path)
         assert cfg.algo.name == raw["algo"]["name"]
     # the PPO file's algorithm section is the dataclass defaults (the documented defaults), its observation section
-    # too but for the released PPO's three extra inputs (docs/rl.md tries 65 and 89)
+    # too but for the released PPO's three extra inputs (docs/rl.md)
     ppo = load_run_config(REPO / "configs/ppo.yaml")
     assert ppo.algo == PPOConfig()
     assert ppo.obs == ObsConfig(ivec_sun=True, drift=True, age_days=3.0)

@@ -1,4 +1,4 @@
-"""Receding-horizon convex MPC for low-thrust GEO station keeping (issue 12): the benchmark's reference controller.
+"""Receding-horizon convex MPC for low-thrust GEO station keeping: the benchmark's reference controller.
 
 >>> from agents.policies.mpc import MPCPolicy
 >>> policy = NavFilteredPolicy(MPCPolicy(cfg, "configs/mpc.yaml"), cfg)   # registry name ``mpc``
@@ -47,7 +47,7 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
   factorisation is reused — an interior-point method has no warm start of the iterate). A failed solve (status not
   Solved / AlmostSolved, or a non-finite solution) keeps playing the rest of the previous plan, or zero thrust when
   none is left, and counts it in :attr:`MPCPolicy.solver_failures`.
-  Speed (issue 13; ``python benchmarks/bench_mpc.py``): (1) the program is scaled so that its unknowns are
+  Speed (``python benchmarks/bench_mpc.py``): (1) the program is scaled so that its unknowns are
   O(1)–O(10) (Δv and velocities in mm/s, positions in km): 12.8–14.8 interior-point iterations per solve instead of
   16.5–17.0 with positions in metres, and a linear solve accurate enough without Clarabel's iterative refinement
   (``solver_refine_max_iter: 0``: each iteration ~40 % cheaper); (2) the velocities are eliminated from the

@@ -61,8 +61,8 @@ acts in ``Box(-1, 1, (3,))`` (RSW components; 5 with ``s_phase``); the transform
 7. ``w_smooth_days`` τ (default 0: off; else 0.05–10 days, needs ``w_phase``): the arcs fly an exponential average
    of the network's w, ``w_f ← w_f + g·(w − w_f)`` per step with g = 1 − exp(−Δt/τ) (the first step of an episode
    takes w), and the network sees w_f (``w_flown_x, w_flown_y`` appended to its input, so the state it acts on is
-   complete). Why: the arc agents' w turns within each day (12–19° rms direction, 20–25 % amplitude, tries 65,
-   69: the network answers the daily swing of its other inputs), so the +W and −W arcs of one day point different
+   complete). Why: the arc agents' w turns within each day (12–19° rms direction, 20–25 % amplitude in the
+   journal docs/rl.md: the network answers the daily swing of its other inputs), so the +W and −W arcs of one day point different
    ways and the N–S efficiency stays at 0.93 where the arc shape allows 0.95 (k = 8) to 0.97 (k = 16). A daily
    wobble passes the average attenuated by 1/√(1 + (2πτ/1 day)²): 0.16 for τ = 1 day. The average is state held
    per env by :meth:`agents.rl.obs.ObsPipeline.to_env` (training and evaluation alike).

@@ -117,7 +117,7 @@ class ActionSmoothness(BaseCallback):
     ratios taken against it).
     Why: the arc agents' w command (the R, W outputs under ``act.w_phase``) turns 12–19° rms within each day,
     answering the daily swing of the other inputs, so the +W and −W arcs of a day point different ways
-    (docs/rl.md tries 66–76); smoothing in the env (``act.w_smooth_days``) hid PPO's exploration from the
+    (docs/rl.md); smoothing in the env (``act.w_smooth_days``) hid PPO's exploration from the
     flown command, while this loss leaves the exploration as it is and shapes only the mean.
     ``skip_steps``: pairs whose first observation is fewer than this many steps into its episode are left out, so
     that the start of an episode (a drift to stop within hours) keeps a quick response. The age of each observation

@@ -42,13 +42,13 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    cancel, so it holds still while coasting and steps with each along-track Δv (Δλ̇ = −3Δv_S/a). Why: every
    episode starts at the station point at rest in ITRF, 1.06 km above the synchronous orbit, i.e. drifting west at
    0.054°/day (``scripts/start_drift.py``); in the filtered x and ẏ alone that is a 1-km offset the network has to
-   tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md, tries 58–65).
+   tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md).
 5. episode age (``age_days`` c > 0, default 0: off): ``episode_age`` appended (after ``drift``) = min(t, c)/c, t
    the time since the episode's first observation (a step count held in the pipeline's state). Unlike
    ``time_frac`` it means the same in a 6-day training episode and in a year of evaluation (1 from day c on). Why:
    each episode starts drifting 0.054°/day, which needs a quick along-track response in the first hours, while
    the smoothness losses (``train.smooth_s``, ``train.smooth_after_days``) want a steady S output after it; with
-   the age the network can tell the two apart (docs/rl.md tries 82–85).
+   the age the network can tell the two apart (docs/rl.md).
 6. mask (``mask``, default ``[time_frac, propellant_used]``): the named entries are set to 0. ``time_frac`` is the
    elapsed fraction of the EPISODE and ``propellant_used`` grows with the episode length: training uses episodes of
    weeks, the evaluation one year, so both would be far outside what the network saw.
