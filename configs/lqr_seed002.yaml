@@ -1,4 +1,4 @@
-# LQR for the seed-002 case (Eutelsat 115 West B, configs/eutelsat_115wb.yaml): hold the station point from 0.4 km.
+# LQR for the Mandı & Salamcı case (Eutelsat 115 West B, configs/eutelsat_115wb.yaml): hold the station point from 0.4 km.
 # agents/policies/lqr.py: LQRConfig; unknown keys raise. Every key shown with its default (these ARE the dataclass defaults).
 #   from agents.policies.lqr import LQRPolicy; policy = LQRPolicy(env.unwrapped.config, "configs/lqr_seed002.yaml")
 model: cw                       # cw (Clohessy-Wiltshire) | ss (Schweighart-Sedwick J2)

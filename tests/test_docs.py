@@ -95,3 +95,24 @@ def test_layout_table_names_the_tree():
                for m in sorted((ROOT / pkg).glob("*.py"))
                if m.name != "__init__.py" and m.name not in block and m.stem not in block]
     assert not unnamed, f"modules the layout table does not name: {unnamed}"
+
+
+def test_no_tracker_or_try_references_outside_the_journal_and_changelog():
+    """Code, configs, tests and the user docs say what is and why; where a choice came from (a numbered run, a
+    tracker item) belongs in the experiment journal (docs/rl.md) and CHANGELOG.md."""
+    import re
+
+    pattern = re.compile(r"\bissue[- ]\d+|\btr(?:y|ies) \d+|\bseed[- ]00\d\b|\bitems? \d+[–-]\d+\b")
+    roots = ["agents", "geosk_env", "configs", "tests", "scripts", "benchmarks", "examples", "docs"]
+    files = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", ROOT / "Makefile", ROOT / "pyproject.toml"]
+    for r in roots:
+        files += [p for p in (ROOT / r).rglob("*") if p.suffix in (".py", ".yaml", ".md", ".toml")]
+    hits = []
+    for p in files:
+        rel = p.relative_to(ROOT).as_posix()
+        if rel in ("docs/rl.md",) or rel.startswith("docs/reports/") or "__pycache__" in rel:
+            continue
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
+            if pattern.search(line):
+                hits.append(f"{rel}:{n}: {line.strip()[:100]}")
+    assert not hits, "\n".join(hits[:20])
