@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 # A CPU build of torch first: a bare `torch` requirement would pull a multi-GB CUDA build.
 TORCH_SPEC ?= torch==2.13.0
 
-.PHONY: install test test-fast train evaluate benchmark clean
+.PHONY: install test test-fast train evaluate benchmark docs clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,9 @@ evaluate: install
 
 benchmark: install
 	$(PY) benchmarks/bench_propagator.py
+
+docs: install
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -116,3 +116,20 @@ def test_no_tracker_or_try_references_outside_the_journal_and_changelog():
             if pattern.search(line):
                 hits.append(f"{rel}:{n}: {line.strip()[:100]}")
     assert not hits, "\n".join(hits[:20])
+
+
+def test_documentation_site_builds_strictly(tmp_path):
+    """`mkdocs build --strict`: every page in the nav, every link and anchor resolves, the API reference renders
+    from the docstrings (the `test` extra installs MkDocs, Material and mkdocstrings)."""
+    import os
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(tmp_path / "site")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "NO_MKDOCS_2_WARNING": "1"})
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    api = (tmp_path / "site" / "api" / "index.html").read_text(encoding="utf-8")
+    for name in ("GeoSKEnv", "evaluate", "BenchmarkResult", "MPCPolicy", "Propagator"):
+        assert f'id="{name}"' in api or name in api, name
+    assert (tmp_path / "site" / "reports" / "test" / "report" / "index.html").is_file()
