@@ -10,7 +10,7 @@ See docs/training.md for the config keys and the run folder.
 """
 import sys
 
-from agents.rl.cli import main
+from agents.extras import train_main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(train_main())

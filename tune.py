@@ -7,7 +7,7 @@
 """
 import sys
 
-from agents.rl.tune import main
+from agents.extras import tune_main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(tune_main())

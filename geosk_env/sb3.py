@@ -15,7 +15,11 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ModuleNotFoundError as exc:  # the rl extra (agents.extras)
+    raise ImportError(f"geosk_env.sb3 needs stable-baselines3 ({exc.name} not installed): pip install 'geosk[rl]' "
+                      "(from a checkout: pip install -e '.[rl]')") from None
 
 from .vector import GeoSKVectorEnv
 

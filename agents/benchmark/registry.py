@@ -294,6 +294,9 @@ def _resolve_named(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
                          f"with '{NAV_SUFFIX}'), not a released agent ({', '.join(released) or 'none'}); a run "
                          f"folder or model file must be written as a path (e.g. ./{name}, runs/{name}); your own "
                          "policy as 'module:Class' or 'path/to/file.py:Class'")
+    from ..extras import require_rl
+
+    require_rl(f"the trained agent {name!r}")
     from ..rl.policy import load_rl_policy  # torch and SB3: only when an agent is asked for
 
     policy = load_rl_policy(path, scenario=scenario)
