@@ -58,7 +58,11 @@ def main() -> None:
     print(f"\n2. 30 days, same model: geosk {wall30:.3f} s, {ours30.rhs_calls} RHS calls")
     if args.no_orekit:
         return
-    from geosk_env.validation import orekit_reference as ore
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # geosk_validation: the checkout's test oracles
+    from geosk_validation import orekit_reference as ore
     ok, reason = ore.orekit_available()
     if not ok:
         print(f"   Orekit unavailable: {reason}")

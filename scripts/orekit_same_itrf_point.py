@@ -24,9 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from geosk_env import propagate as cli
-from geosk_env.dynamics.station import StationPoint
-from geosk_env.validation import orekit_reference as ore
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # geosk_validation: the checkout's test oracles
+
+from geosk_env import propagate as cli  # noqa: E402
+from geosk_env.dynamics.station import StationPoint  # noqa: E402
+from geosk_validation import orekit_reference as ore  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""Smoke tests of the independent Orekit reference (geosk_env.validation.orekit_reference).
+"""Smoke tests of the independent Orekit reference (geosk_validation.orekit_reference).
 
 The Orekit tests share one JVM and one data directory (built once per session in a temporary directory);
 they are skipped, with the reason, where Java or orekit-jpype is missing.
@@ -13,8 +13,8 @@ import erfa
 import numpy as np
 import pytest
 
-from geosk_env.validation import jpl_binary
-from geosk_env.validation import orekit_reference as ref
+from geosk_validation import jpl_binary
+from geosk_validation import orekit_reference as ref
 
 AVAILABLE, REASON = ref.orekit_available()
 TestFunction = TypeVar("TestFunction", bound=Callable[..., None])

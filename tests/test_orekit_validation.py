@@ -28,7 +28,7 @@ from geosk_env.dynamics.gravity import Geopotential
 from geosk_env.dynamics.propagator import ForceModel, Propagator, Spacecraft, ThrustArc
 from geosk_env.dynamics.station import StationPoint
 from geosk_env.dynamics.timescales import Epoch, tdb_minus_tt_s
-from geosk_env.validation import orekit_reference as ore
+from geosk_validation import orekit_reference as ore
 
 pytestmark = pytest.mark.orekit
 

@@ -29,7 +29,7 @@ Units are SI (m, m/s, kg, s, N) unless a name says otherwise. Time ``t_s`` is SI
 
 Example::
 
-    python -m geosk_env.validation.orekit_reference --epoch 2024-03-21T12:00:00Z --days 30 --step 600 \\
+    python -m geosk_validation.orekit_reference --epoch 2024-03-21T12:00:00Z --days 30 --step 600 \\
         --r0 -33674880,25375290,0 --v0 -1850.4,-2455.6,0 --out ref.csv
 """
 from __future__ import annotations
@@ -50,7 +50,7 @@ from typing import Any
 
 import numpy as np
 
-from geosk_env.validation import jpl_binary
+from geosk_validation import jpl_binary
 
 # --- The model constants (kept here, not imported, so the reference is independent of the code under test;
 #     tests check they agree with geosk_env.dynamics.constants) -----------------------------------------
@@ -72,7 +72,7 @@ THRUST_FRAMES = ("RSW", "EME2000")
 
 # --- Data directory layout --------------------------------------------------------------------------------
 DEFAULT_DATA_DIR = Path(os.environ.get("GEOSK_OREKIT_DATA", "~/.cache/geosk/orekit-data")).expanduser()
-DEFAULT_EGM_PATH = Path(__file__).resolve().parents[1] / "data" / "egm96_to70.ascii"
+DEFAULT_EGM_PATH = Path(__file__).resolve().parents[1] / "geosk_env" / "data" / "egm96_to70.ascii"  # the shipped file
 DEFAULT_START_JD_TDB = 2451545.0 - 400.0
 DEFAULT_END_JD_TDB = 2451545.0 + 12000.0
 LEAP_SECONDS_FILE = "tai-utc.dat"  # USNO format, matched by Orekit's default "^tai-utc\.dat$"
@@ -842,7 +842,7 @@ def _triple(text: str) -> list[float]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: propagate with Orekit and write the reference trajectory CSV (wall time and RHS calls to stderr)."""
-    parser = argparse.ArgumentParser(prog="python -m geosk_env.validation.orekit_reference",
+    parser = argparse.ArgumentParser(prog="python -m geosk_validation.orekit_reference",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--epoch", required=True, help="ISO UTC epoch, e.g. 2024-03-21T12:00:00Z")
     parser.add_argument("--days", type=float, required=True, help="propagation span (days of 86400 s)")

@@ -1,1 +1,0 @@
-"""Independent references (Orekit) used to validate the propagator."""
