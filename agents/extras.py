@@ -43,3 +43,4 @@ def _rl_command(what: str, module: str) -> Callable[[], int]:
 
 train_main = _rl_command("train.py", "agents.rl.cli")  # geosk-train
 tune_main = _rl_command("tune.py", "agents.rl.tune")    # geosk-tune
+release_main = _rl_command("geosk-release", "agents.release")  # geosk-release

@@ -25,7 +25,7 @@ obs:                          # what the network sees; the same pipeline runs at
   ivec_sun: true              # append the inclination vector in the Sun frame (2 entries; for act.w_phase)
   evec_sun: false             # append the eccentricity vector in the Sun frame (2 entries; off: it did not help)
   drift: true                 # append the mean longitude drift rate (1 entry): every episode starts drifting
-                              # 0.054 deg/day (scripts/start_drift.py); without it the first day reached 0.06-0.09 deg
+                              # 0.054 deg/day (scripts/analysis/start_drift.py); without it the first day reached 0.06-0.09 deg
   age_days: 3.0               # c > 0: append min(time since the episode start, c)/c (1 entry; 0: off): the start's
                               # drift gets its own answer with the S output smoothed (0.05-0.08 deg without)
 act:                          # network action -> env action; the same transform runs at evaluation (agents/rl/act.py)

@@ -59,9 +59,8 @@ def test_damaged_agent_files_are_named_exit_2(run_dir, tmp_path, capsys, damage,
 
 
 def _release_module(tmp_path: Path, monkeypatch):
-    spec = importlib.util.spec_from_file_location("release_agent", REPO / "scripts" / "release_agent.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    import agents.release as mod
+
     monkeypatch.setattr(mod, "RELEASED", tmp_path / "released")
     return mod
 
@@ -93,7 +92,9 @@ def test_release_checks_the_run_before_copying(run_dir, tmp_path, monkeypatch, c
     assert not (tmp_path / "released").exists() or not any((tmp_path / "released").iterdir())
 
 
-def test_release_script_runs_from_the_command_line(run_dir, tmp_path):
-    r = subprocess.run([sys.executable, str(REPO / "scripts" / "release_agent.py"), str(run_dir), "lqr"],
-                       capture_output=True, text=True, timeout=300)
+def test_release_runs_from_the_command_line(run_dir, tmp_path):
+    """``geosk-release`` is ``python -m agents.release`` (the console script goes through agents.extras)."""
+    r = subprocess.run([sys.executable, "-m", "agents.release", str(run_dir), "lqr"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300, env={**__import__("os").environ,
+                                                                          "PYTHONPATH": str(REPO)})
     assert r.returncode == 2 and "is a baseline's" in r.stderr

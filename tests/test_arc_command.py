@@ -1,4 +1,4 @@
-"""scripts/arc_command.py: the within-day spread of an arc agent's command against closed forms, and the CLI."""
+"""scripts/analysis/arc_command.py: the within-day spread of an arc agent's command against closed forms, and the CLI."""
 from __future__ import annotations
 
 import importlib.util
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("arc_command", REPO / "scripts" / "arc_command.py")
+_spec = importlib.util.spec_from_file_location("arc_command", REPO / "scripts" / "analysis" / "arc_command.py")
 ac = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ac)
 

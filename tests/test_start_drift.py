@@ -1,4 +1,4 @@
-"""scripts/start_drift.py: the CW account of the start state's drift, against the propagator.
+"""scripts/analysis/start_drift.py: the CW account of the start state's drift, against the propagator.
 
 The episode starts at the station point at rest in ITRF; the station radius is not the synchronous radius, so the
 state drifts (docs/rl.md). On the two-body and J2 models, where the script's modelled radial
@@ -19,7 +19,7 @@ from agents.benchmark.episodes import evaluation_config
 from geosk_env.env import GeoSKEnv
 
 REPO = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("start_drift", REPO / "scripts" / "start_drift.py")
+_spec = importlib.util.spec_from_file_location("start_drift", REPO / "scripts" / "analysis" / "start_drift.py")
 start_drift = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(start_drift)
 

@@ -1,4 +1,4 @@
-"""scripts/thrust_phase.py: the N–S efficiency η against closed forms, and one short episode through the CLI."""
+"""scripts/analysis/thrust_phase.py: the N–S efficiency η against closed forms, and one short episode through the CLI."""
 from __future__ import annotations
 
 import importlib.util
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("thrust_phase", REPO / "scripts" / "thrust_phase.py")
+_spec = importlib.util.spec_from_file_location("thrust_phase", REPO / "scripts" / "analysis" / "thrust_phase.py")
 tp = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(tp)
 

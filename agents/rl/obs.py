@@ -41,7 +41,7 @@ section of the run's ``config.yaml``, :class:`ObsConfig`) turns it into the netw
    δa = 4(x − x_eq) + 2ẏ/n, λ̇ = −(3/2)·n·δa/a (Vallado §6.8; x, x_eq as in item 3). Its daily oscillating parts
    cancel, so it holds still while coasting and steps with each along-track Δv (Δλ̇ = −3Δv_S/a). Why: every
    episode starts at the station point at rest in ITRF, 1.06 km above the synchronous orbit, i.e. drifting west at
-   0.054°/day (``scripts/start_drift.py``); in the filtered x and ẏ alone that is a 1-km offset the network has to
+   0.054°/day (``scripts/analysis/start_drift.py``); in the filtered x and ẏ alone that is a 1-km offset the network has to
    tell from the daily ±8-km swing, and the agents reacted too late (docs/rl.md).
 5. episode age (``age_days`` c > 0, default 0: off): ``episode_age`` appended (after ``drift``) = min(t, c)/c, t
    the time since the episode's first observation (a step count held in the pipeline's state). Unlike

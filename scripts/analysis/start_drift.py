@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """Why every policy has to thrust along-track in the first hours: the GeoSK-v0 start state drifts.
 
-    python scripts/start_drift.py                      # default scenario (143°E, Next-ETS)
-    python scripts/start_drift.py --scenario val-115w-2026-eutelsat --hours 48
+    python scripts/analysis/start_drift.py                      # default scenario (143°E, Next-ETS)
+    python scripts/analysis/start_drift.py --scenario val-115w-2026-eutelsat --hours 48
 
 Each episode starts at the station point, at rest in ITRF (plus the injection error). The station radius
 (42 165.75 km by default) is not the synchronous radius of the force model: with the central term and J₂ the
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 

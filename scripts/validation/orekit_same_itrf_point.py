@@ -1,6 +1,6 @@
 """Same ITRF point, same trajectory: the propagate CLI vs Orekit started from the same point at rest in ITRF.
 
-    python scripts/orekit_same_itrf_point.py [--epoch 2024-03-21T12:00:00Z] [--lons 143,-115] [--days 30]
+    python scripts/validation/orekit_same_itrf_point.py [--epoch 2024-03-21T12:00:00Z] [--lons 143,-115] [--days 30]
 
 For each station longitude (latitude 0, radius 42 165.75 km) and each geosk EOP mode, runs
 ``python -m geosk_env.propagate --target-lon LON --eop MODE`` (full Table 1 model) and Orekit 13 (IERS 2010
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # geosk_validation: the checkout's test oracles
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # geosk_validation: the checkout's test oracles
 
 from geosk_env import propagate as cli  # noqa: E402
 from geosk_env.dynamics.station import StationPoint  # noqa: E402

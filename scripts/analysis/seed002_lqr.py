@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Mandı & Salamcı (Mandı & Salamcı) reproduced: the LQR brings Eutelsat 115 West B from 0.4 km to the station point.
 
-    python scripts/seed002_lqr.py --days 7
+    python scripts/analysis/seed002_lqr.py --days 7
 
 Scenario ``configs/eutelsat_115wb.yaml`` (2205 kg, 0.165 N, Isp 3500 s, 115°W, start 0.4 km along-track from the
 station point, at rest in the station frame) with the LQR ``configs/lqr_seed002.yaml`` (hold the station point,
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 

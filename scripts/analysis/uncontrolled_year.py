@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """One uncontrolled year from the 143°E station point under several force models (Ikenaga et al. 2017 §2.1, Figs. 1–4).
 
-    .venv/bin/python scripts/uncontrolled_year.py --days 365 --out docs/figures
+    .venv/bin/python scripts/analysis/uncontrolled_year.py --days 365 --out docs/figures
 
 Initial state: the station point (0°N, 143°E, 42 165.75 km, at rest in ITRF) at 2024-03-21T12:00:00Z;
 Next-ETS spacecraft (4500 kg, 100 m², Cr 1.3). Models, cumulative like the seed's figures:
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 

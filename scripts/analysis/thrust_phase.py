@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """Where in the orbit a policy thrusts: the N–S (W-axis) thrust efficiency of one episode.
 
-    python scripts/thrust_phase.py --policy ppo,mpc --scenario val-143e-2025 --seed 0
-    python scripts/thrust_phase.py --policy runs/try34-pow3 --days 120 --out /tmp/phase.md
+    python scripts/analysis/thrust_phase.py --policy ppo,mpc --scenario val-143e-2025 --seed 0
+    python scripts/analysis/thrust_phase.py --policy runs/try34-pow3 --days 120 --out /tmp/phase.md
 
 A W-axis ΔV δv fired at true longitude l changes the inclination vector by δv/V·(cos l, sin l) up to a fixed
 rotation (Gauss's equations for a near-circular, near-equatorial orbit; Soop, *Handbook of Geostationary Orbits*,
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
@@ -132,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     if not names:
         p.error(f"--policy needs at least one name, got {a.policy!r}")
     lines = [f"Thrust phase on {label}, seed {a.seed}, {scen.episode_days:g} days "
-             f"(`python scripts/thrust_phase.py --policy {a.policy}"
+             f"(`python scripts/analysis/thrust_phase.py --policy {a.policy}"
              + (f" --scenario {a.scenario}" if a.scenario else "") + f" --seed {a.seed}"
              + (f" --days {a.days:g}" if a.days is not None else "") + "`)", "",
              "| policy | ΔV (m/s/yr) | Σ\\|ΔV_W\\| / Σ\\|ΔV_S\\| / Σ\\|ΔV_R\\| (m/s/yr) | η N–S, 1 day | η 30 days "

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """How steady an arc agent's command is: the within-day spread of the w command of an ``act.w_phase`` agent.
 
-    python scripts/arc_command.py --policy agents/released/ppo --scenario val-143e-2025 --days 30
+    python scripts/analysis/arc_command.py --policy agents/released/ppo --scenario val-143e-2025 --days 30
 
 An ``act.w_phase`` agent (agents/rl/act.py) outputs at every step a 2-vector w, the direction in which to move the
 inclination vector in the Sun frame; its cross-track arcs fire +W about the phase of w and −W half a day later.
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 

@@ -1,8 +1,7 @@
-#!/usr/bin/env python
 """Release a trained agent: copy a train.py run's model into ``agents/released/<name>/`` with its provenance.
 
-    python scripts/release_agent.py runs/ppo ppo --command "python train.py --name ppo"
-    python scripts/release_agent.py --plot-only runs/ppo        # just write runs/ppo/training_curve.png
+    geosk-release runs/ppo ppo --command "python train.py --name ppo"   # or: python -m agents.release ...
+    geosk-release --plot-only runs/ppo        # just write runs/ppo/training_curve.png
 
 Copies ``best_model.zip`` (the held-out-evaluation best) and ``best_vecnormalize.pkl`` (the statistics it was
 evaluated with), ``config.yaml`` (the resolved training config), ``train_metrics.json`` and ``progress.csv``, plots the
@@ -30,12 +29,10 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # run as a script from a checkout
+from agents.benchmark.registry import baseline_names
+from agents.rl.policy import load_rl_policy
 
-from agents.benchmark.registry import baseline_names  # noqa: E402
-from agents.rl.policy import load_rl_policy  # noqa: E402
-RELEASED = ROOT / "agents" / "released"
+RELEASED = Path(__file__).resolve().parent / "released"  # where the registry finds released agents
 NAME_RE = re.compile(r"^[a-z0-9][a-z0-9_-]*$")
 REPLACED = ".replaced"  # where --force keeps the release it replaces
 FILES = ("best_model.zip", "best_vecnormalize.pkl", "config.yaml", "train_metrics.json", "progress.csv")
@@ -80,7 +77,7 @@ def plot_training_curve(run_dir: Path, out: Path) -> None:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="geosk-release", description=__doc__.split("\n")[0])
     p.add_argument("run_dir", type=Path)
     p.add_argument("name", nargs="?")
     p.add_argument("--command", default=None, help="the train.py command that produced the run")
@@ -89,7 +86,7 @@ def main(argv=None) -> int:
                                                         f"agents/released/{REPLACED}/)")
     a = p.parse_args(argv)
     if not (a.run_dir / "progress.csv").is_file():
-        print(f"release_agent.py: error: {a.run_dir} is not a finished train.py run (no progress.csv)", file=sys.stderr)
+        print(f"geosk-release: error: {a.run_dir} is not a finished train.py run (no progress.csv)", file=sys.stderr)
         return 2
     if a.plot_only:
         plot_training_curve(a.run_dir, a.run_dir / "training_curve.png")
@@ -99,7 +96,7 @@ def main(argv=None) -> int:
     try:
         check_release(a.run_dir, a.name, a.force)
     except (ValueError, FileNotFoundError) as exc:
-        print(f"release_agent.py: error: {exc} (nothing written)", file=sys.stderr)
+        print(f"geosk-release: error: {exc} (nothing written)", file=sys.stderr)
         return 2
     final = RELEASED / a.name
     RELEASED.mkdir(parents=True, exist_ok=True)
