@@ -11,7 +11,7 @@ from . import _numba_cache
 
 _numba_cache.check()  # before any compiled module is imported
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 if "GeoSK-v0" not in registry:
     register(
