@@ -73,3 +73,14 @@ def test_what_needs_the_rl_stack_says_so_and_exits_2(no_rl_env, tmp_path, args, 
 def test_the_sb3_wrapper_names_the_extra(no_rl_env, tmp_path):
     r = _run(["-c", "import geosk_env.sb3"], no_rl_env, tmp_path)
     assert r.returncode == 1 and "needs stable-baselines3" in r.stderr and "geosk[rl]" in r.stderr
+
+
+def test_one_version_number():
+    import re
+
+    import geosk_env
+
+    meta = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    cff = re.search(r"^version: (\S+)$", (ROOT / "CITATION.cff").read_text(), re.M).group(1)
+    changelog = re.search(r"^## \[(\d+\.\d+\.\d+)\]", (ROOT / "CHANGELOG.md").read_text(), re.M).group(1)
+    assert meta["version"] == geosk_env.__version__ == cff == changelog
