@@ -11,7 +11,8 @@ entry points   ``cli`` (``evaluate.py``: parses arguments, calls the API), ``api
 rendering      ``pages`` (a scenario's report, a suite's page), ``figures``, ``tables``, ``style`` (one look per
                policy name): pure functions from the results files to files
 results        ``results`` (frozen dataclasses, to/from JSON), ``leaderboard`` (entries and the ranking rule),
-               ``protocol`` (what is a benchmark result, and the label of what is not)
+               ``protocol`` (what is a benchmark result, and the label of what is not), ``stats`` (IQM,
+               stratified-bootstrap intervals, probability of improvement over runs)
 running        ``suites`` (scenario and suite files), ``runner`` (the pool), ``ray_backend``, ``jobs`` (one episode's
                row), ``registry`` (built-in names), ``policyref`` (user policies), ``episodes``, ``metrics``,
                ``staging`` (all-or-nothing folders)

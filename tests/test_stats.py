@@ -1,0 +1,91 @@
+"""agents.benchmark.stats against hand-computed values on tiny fixed samples."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.benchmark.stats import (aggregate, iqm, performance_profile, probability_of_improvement,
+                                    stratified_bootstrap)
+
+
+@pytest.mark.parametrize("x, expected", [
+    ([1, 2, 3, 4, 5, 6, 7, 8], 4.5),   # the middle half: 3, 4, 5, 6
+    ([4, 1, 3, 2], 2.5),               # 2, 3 (order does not matter)
+    ([1, 2, 3, 4, 100], 3.0),          # floor(0.25·5) = 1 cut at each end: 2, 3, 4 — the outlier is gone
+    ([7.0], 7.0),
+])
+def test_iqm_by_hand(x, expected):
+    assert iqm(x) == pytest.approx(expected, abs=1e-15)
+
+
+def test_aggregate_pools_every_run_of_every_task():
+    scores = {"a": [1, 2, 3, 4], "b": [5, 6, 7, 8]}
+    assert aggregate(scores, "iqm") == pytest.approx(4.5)
+    assert aggregate(scores, "mean") == pytest.approx(4.5)
+    assert aggregate(scores, "median") == pytest.approx(4.5)
+    assert aggregate({"a": [1, 1, 1, 9]}, "mean") == pytest.approx(3.0)
+
+
+def test_bootstrap_of_a_constant_is_that_constant():
+    assert stratified_bootstrap({"a": [1.2, 1.2, 1.2], "b": [1.2]}, "iqm", reps=50) == (1.2, 1.2, 1.2)
+
+
+def test_bootstrap_is_stratified_by_task():
+    """Tasks A = [0, 0], B = [1, 1]: every stratified resample keeps two runs of each, so its mean is exactly 0.5 (a
+    pooled resample of the four runs would range over 0 … 1)."""
+    point, lo, hi = stratified_bootstrap({"A": [0.0, 0.0], "B": [1.0, 1.0]}, "mean", reps=500)
+    assert point == lo == hi == 0.5
+
+
+def test_bootstrap_percentiles_by_hand():
+    """One task [0, 1], the mean: a resample's mean is 0, 0.5 or 1 with probability 1/4, 1/2, 1/4, so the 95 %
+    percentile interval is [0, 1] and the 40 % interval (30th–70th percentile) is [0.5, 0.5]."""
+    assert stratified_bootstrap({"t": [0.0, 1.0]}, "mean", reps=4000, seed=1) == (0.5, 0.0, 1.0)
+    assert stratified_bootstrap({"t": [0.0, 1.0]}, "mean", reps=4000, confidence=0.4, seed=1)[1:] == (0.5, 0.5)
+
+
+def test_bootstrap_is_reproducible_and_covers_the_point():
+    rng = np.random.default_rng(3)
+    scores = {f"s{i}": rng.normal(1.1, 0.02, 15) for i in range(6)}
+    a, b = stratified_bootstrap(scores, reps=300, seed=7), stratified_bootstrap(scores, reps=300, seed=7)
+    assert a == b and a[1] < a[0] < a[2]
+
+
+def test_probability_of_improvement_by_hand():
+    """X = [1, 2], Y = [2, 3]: of the four pairs X is lower in three and ties in one, P = 3.5 / 4; averaged over a
+    second task where X always loses (P = 0)."""
+    assert probability_of_improvement({"t": [1, 2]}, {"t": [2, 3]}) == pytest.approx(0.875)
+    assert probability_of_improvement({"t": [1, 2], "u": [5, 6]}, {"t": [2, 3], "u": [1, 2]}) == pytest.approx(0.4375)
+    assert probability_of_improvement({"t": [1.0]}, {"t": [1.0]}) == pytest.approx(0.5)
+
+
+def test_performance_profile_by_hand():
+    prof = performance_profile({"a": [1.0, 1.1], "b": [1.2, 1.5]}, [0.9, 1.0, 1.15, 2.0])
+    assert prof.tolist() == [0.0, 0.25, 0.5, 1.0]
+
+
+@pytest.mark.parametrize("call, msg", [
+    (lambda: aggregate({}), "no tasks"),
+    (lambda: aggregate({"a": [1.0, float("nan")]}), "task 'a': scores must be finite"),
+    (lambda: aggregate({"a": []}), "task 'a'"),
+    (lambda: aggregate({"a": [1.0]}, "mode"), "unknown statistic 'mode'"),
+    (lambda: stratified_bootstrap({"a": [1.0]}, confidence=1.0), "confidence must be in"),
+    (lambda: stratified_bootstrap({"a": [1.0]}, reps=0), "reps must be at least 1"),
+    (lambda: probability_of_improvement({"a": [1.0]}, {"b": [1.0]}), "share no task"),
+])
+def test_bad_input_is_named(call, msg):
+    with pytest.raises(ValueError, match=msg):
+        call()
+
+
+def test_against_brute_force_definitions():
+    """The IQM as the mean of the sorted middle half (n divisible by 4) and the probability of improvement as a count
+    over every pair, on random samples with ties."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        x = rng.integers(0, 6, size=4 * rng.integers(1, 6)).astype(float)
+        n = x.size
+        assert iqm(x) == pytest.approx(np.sort(x)[n // 4: n - n // 4].mean(), abs=1e-12)
+        a, b = rng.integers(0, 5, size=rng.integers(1, 7)), rng.integers(0, 5, size=rng.integers(1, 7))
+        pairs = np.mean([(ai < bj) + 0.5 * (ai == bj) for ai in a for bj in b])
+        assert probability_of_improvement({"t": a}, {"t": b}) == pytest.approx(pairs, abs=1e-12)
