@@ -12,7 +12,8 @@ rendering      ``pages`` (a scenario's report, a suite's page), ``figures``, ``t
                policy name): pure functions from the results files to files
 results        ``results`` (frozen dataclasses, to/from JSON), ``leaderboard`` (entries and the ranking rule),
                ``protocol`` (what is a benchmark result, and the label of what is not), ``stats`` (IQM,
-               stratified-bootstrap intervals, probability of improvement over runs)
+               stratified-bootstrap intervals, probability of improvement over runs), ``recipes`` (a learned
+               result over training seeds)
 running        ``suites`` (scenario and suite files), ``runner`` (the pool), ``ray_backend``, ``jobs`` (one episode's
                row), ``registry`` (built-in names), ``policyref`` (user policies), ``episodes``, ``metrics``,
                ``staging`` (all-or-nothing folders)

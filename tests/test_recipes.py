@@ -1,0 +1,76 @@
+"""agents.benchmark.recipes: a recipe's statistics pool its members' runs by scenario; every seed's errors are shown;
+an incomplete run is never a score."""
+from __future__ import annotations
+
+import pytest
+
+from agents.benchmark.recipes import improvement, recipe_stats
+from agents.benchmark.results import BenchmarkResult, RunResult, ScenarioResult, Yardstick
+from agents.benchmark.stats import iqm
+
+
+def _run(policy, scenario, seed, ratio, lon=0.04, lat=0.03, violations=0, complete=True):
+    return RunResult(policy, scenario, seed, 365.0 if complete else 100.0, complete, 50.0 * ratio, ratio,
+                     ratio * 1.05, lon, lat, violations, 0.0, "baseline")
+
+
+def _result(runs):
+    scen = tuple(ScenarioResult(s, 365.0, (0, 1, 2), "cmd", Yardstick(365.0, 50.0, 48.0, 47.5),
+                                tuple(r for r in runs if r.scenario == s), s)
+                 for s in dict.fromkeys(r.scenario for r in runs))
+    return BenchmarkResult("test", True, "", (0, 1, 2), scen, (), "folder")
+
+
+# two training seeds (a, b) × three noise seeds × two scenarios; and an MPC
+RUNS = ([_run("a", s, k, v) for s, vals in (("s1", (1.10, 1.12, 1.11)), ("s2", (1.08, 1.09, 1.07)))
+         for k, v in enumerate(vals)]
+        + [_run("b", s, k, v, lon=0.049) for s, vals in (("s1", (1.20, 1.22, 1.21)), ("s2", (1.15, 1.16, 1.14)))
+           for k, v in enumerate(vals)]
+        + [_run("mpc", s, k, v) for s, vals in (("s1", (1.0, 1.01, 1.0)), ("s2", (0.99, 0.98, 1.0)))
+           for k, v in enumerate(vals)])
+
+
+def test_a_recipe_pools_every_seed_and_noise_seed():
+    st = recipe_stats(_result(RUNS), "ppo", ["a", "b"], reps=300)
+    pooled = [r.dv_over_ideal for r in RUNS if r.policy in ("a", "b")]
+    assert st.n_runs == 12 and st.n_scenarios == 2 and st.complete
+    assert st.dv_over_ideal_iqm.point == pytest.approx(iqm(pooled))
+    assert st.dv_over_ideal_mean.point == pytest.approx(sum(pooled) / 12)
+    assert st.dv_over_ideal_iqm.low <= st.dv_over_ideal_iqm.point <= st.dv_over_ideal_iqm.high
+    assert [s.policy for s in st.seeds] == ["a", "b"] and st.seeds[1].max_abs_lon_err_deg == 0.049
+    assert st.worst_lon_err_deg == 0.049 and not st.any_seed_left_window
+
+
+def test_a_seed_that_leaves_the_window_is_named_and_an_incomplete_run_is_no_score():
+    runs = RUNS + [_run("c", "s1", 0, 0.5, violations=3, complete=False), _run("c", "s2", 0, 1.1)]
+    st = recipe_stats(_result(runs), "ppo", ["a", "b", "c"], reps=100)
+    assert not st.complete and st.any_seed_left_window and st.violations == 3
+    assert st.seeds[2].complete is False and st.seeds[2].dv_over_ideal_mean == pytest.approx(1.1)
+    assert st.n_runs == 14 and st.dv_over_ideal_iqm.point == pytest.approx(
+        iqm([r.dv_over_ideal for r in RUNS if r.policy in ("a", "b")] + [1.1]))  # the 0.5 of the cut run is no score
+
+
+def test_probability_of_improvement_over_the_mpc():
+    res = _result(RUNS)
+    assert improvement(res, ["mpc"], ["a", "b"]) == 1.0
+    assert improvement(res, ["a", "b"], ["mpc"]) == 0.0
+    assert improvement(res, ["a"], ["b"]) == 1.0
+
+
+def test_unknown_members_are_named():
+    with pytest.raises(ValueError, match=r"recipe members \['zz'\] have no runs"):
+        recipe_stats(_result(RUNS), "x", ["a", "zz"])
+
+
+def test_on_the_committed_test_report():
+    """The classical policies and the released networks of docs/reports/test as one-member recipes: the IQM lies
+    within the leaderboard's [min, max] of the same runs, and the MPC improves on the PPO in every pair."""
+    from pathlib import Path
+
+    res = BenchmarkResult.from_folder(Path(__file__).resolve().parents[1] / "docs" / "reports" / "test")
+    for name in ("mpc", "ppo", "tpm-case2b+nav"):
+        st = recipe_stats(res, name, [name], reps=200)
+        row = res.row(name).dv_over_ideal
+        assert st.n_runs == 18 and st.complete and row.min <= st.dv_over_ideal_iqm.point <= row.max
+        assert st.dv_over_ideal_mean.point == pytest.approx(row.mean, rel=1e-12)
+    assert improvement(res, ["mpc"], ["ppo"]) == 1.0
