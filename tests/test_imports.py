@@ -16,7 +16,7 @@ REPO = Path(__file__).resolve().parents[1]
 LAYERS = [
     {"episodes", "metrics", "staging", "policyref", "registry", "jobs", "runner", "ray_backend", "suites"},
     {"protocol", "leaderboard", "results", "stats", "recipes"},
-    {"style", "tables", "figures", "pages"},
+    {"style", "tables", "figures", "pages", "recipe_pages"},
     {"api", "cli", "__init__"},
 ]
 

@@ -74,3 +74,41 @@ def test_on_the_committed_test_report():
         assert st.n_runs == 18 and st.complete and row.min <= st.dv_over_ideal_iqm.point <= row.max
         assert st.dv_over_ideal_mean.point == pytest.approx(row.mean, rel=1e-12)
     assert improvement(res, ["mpc"], ["ppo"]) == 1.0
+
+
+def test_recipes_page_of_a_suite_folder(tmp_path):
+    """The page, its JSON and the profile figure from a copy of docs/reports/test (traces left out)."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from agents.benchmark.recipe_pages import write_recipe_page
+
+    src = Path(__file__).resolve().parents[1] / "docs" / "reports" / "test"
+    dst = tmp_path / "test"
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("traces", "*.png", "*.html"))
+    paths = write_recipe_page(dst, {"learned": ["ppo", "sac"]}, reps=200)
+    doc = json.loads(paths["json"].read_text())
+    assert doc["mpc"] == "mpc" and doc["best_classical"] == "tpm-case2b+nav"
+    (learned,) = doc["recipes"]
+    assert learned["members"] == ["ppo", "sac"] and learned["n_runs"] == 36 and learned["p_better_than_mpc"] == 0.0
+    assert learned["p_better_than_best_classical"] == 1.0 and not learned["any_seed_left_window"]
+    md = paths["md"].read_text()
+    assert "| **learned** | 2 | 36 |" in md and "## learned: each training seed" in md
+    assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and paths["png"].stat().st_size > 20000
+
+
+@pytest.mark.parametrize("args, msg", [
+    (["--recipe", "ppo=ppo"], "--recipe needs --report DIR"),
+    (["--report", "docs/reports/test", "--recipe", "ppo"], "--recipe takes NAME=POLICY"),
+    (["--report", "docs/reports/test", "--recipe", "x=nope"], "recipe members ['nope'] have no runs"),
+])
+def test_recipe_cli_errors_exit_2(args, msg, capsys, monkeypatch):
+    from pathlib import Path
+
+    import agents.benchmark.cli as cli
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    monkeypatch.setattr(cli, "rewrite_report", lambda folder: 0)  # the page itself is not what is tested here
+    assert cli.main(args) == 2
+    assert msg in capsys.readouterr().err

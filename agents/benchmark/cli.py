@@ -163,6 +163,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                         "suite, seeds and lengths, into --out: every policy on one leaderboard")
     p.add_argument("--report", type=Path, metavar="DIR", default=None,
                    help="only (re)write the report of an existing evaluation folder DIR (metrics.json, traces/)")
+    p.add_argument("--recipe", action="append", default=[], metavar="NAME=POLICY,POLICY,...",
+                   help="with --report DIR of a suite folder: also write recipes.md/.json/.png, the statistics of "
+                        "the recipe NAME over its members (one network per training seed, policies of the run): IQM, "
+                        "mean, median with 95%% stratified-bootstrap intervals, the probability of improvement over "
+                        "the MPC and the best heuristic, each seed's errors; repeatable")
     p.add_argument("--suite", default=None, metavar="NAME|FILE",
                    help="run every policy on every scenario of a suite (train, validation, test: configs/suites.yaml; "
                         "or your suite file in that format, FILE[:NAME]) into --out/<scenario>/, then the "
@@ -265,10 +270,38 @@ def rewrite_report(folder: Path) -> int:
     return 0
 
 
+def parse_recipes(items: list[str]) -> dict[str, list[str]]:
+    """``["ppo=runs/a,runs/b"]`` → ``{"ppo": ["runs/a", "runs/b"]}``; ValueError naming a malformed or repeated one."""
+    out: dict[str, list[str]] = {}
+    for item in items:
+        name, sep, members = item.partition("=")
+        ms = [m for m in members.split(",") if m]
+        if not sep or not name.strip() or not ms:
+            raise ValueError(f"--recipe takes NAME=POLICY,POLICY,... got {item!r}")
+        if name in out:
+            raise ValueError(f"--recipe {name!r} given twice")
+        out[name.strip()] = ms
+    return out
+
+
+def write_recipes(folder: Path, items: list[str]) -> int:
+    from .recipe_pages import write_recipe_page
+
+    try:
+        paths = write_recipe_page(folder, parse_recipes(items))
+    except (ValueError, KeyError, OSError) as e:
+        return _err(f"cannot write the recipes page of {folder}: {e}")
+    print(f"wrote {paths['md']}", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     a = parse_args(argv)
+    if a.recipe and a.report is None:
+        return _err("--recipe needs --report DIR (a suite folder that holds the members' runs)")
     if a.report is not None:
-        return rewrite_report(a.report)
+        rc = rewrite_report(a.report)
+        return rc if rc or not a.recipe else write_recipes(a.report, a.recipe)
     if a.merge is not None:
         try:
             res = merge([Path(x) for x in a.merge.split(",") if x], a.out)

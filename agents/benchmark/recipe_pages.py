@@ -1,0 +1,122 @@
+"""The recipes page of a suite folder: each learned recipe's statistics over its training seeds beside the classical
+policies', with a performance profile (``recipes.md``, ``recipes.json``, ``recipes.png``).
+
+``python evaluate.py --report DIR --recipe NAME=POLICY,POLICY,...`` writes it for the policies of a suite run (each
+a network of one training seed). The references are every ranked baseline of the board; "best classical" is the
+best-ranked of them other than the MPCs (the heuristics: target point method, LQR).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .recipes import RecipeStats, improvement, recipe_stats
+from .results import BenchmarkResult
+from .stats import performance_profile
+from .style import policy_styles
+
+MPC_NAMES = ("mpc", "mpc-lat022")
+TAUS = np.linspace(0.9, 2.2, 131)
+
+
+def references(result: BenchmarkResult) -> tuple[list[str], str | None, str | None]:
+    """(the ranked baselines, the MPC if ranked, the best-ranked heuristic)."""
+    sources = {r.policy: r.policy_source for r in result.runs()}
+    ranked = [r.policy for r in result.leaderboard if r.rank is not None and sources.get(r.policy) == "baseline"]
+    mpc = next((p for p in ranked if p in MPC_NAMES), None)
+    best = next((p for p in ranked if p not in MPC_NAMES), None)
+    return ranked, mpc, best
+
+
+def _ci(iv) -> str:
+    return "–" if iv is None else f"{iv.point:.3f} [{iv.low:.3f}, {iv.high:.3f}]"
+
+
+def write_recipe_page(folder: str | Path, recipes: Mapping[str, Sequence[str]], reps: int = 2000,
+                      seed: int = 0) -> dict[str, Path]:
+    folder = Path(folder)
+    result = BenchmarkResult.from_folder(folder)
+    if not recipes:
+        raise ValueError("no recipe given: --recipe NAME=POLICY,POLICY,...")
+    ranked, mpc, best = references(result)
+    learned = {name: recipe_stats(result, name, list(members), reps=reps, seed=seed)
+               for name, members in recipes.items()}
+    classical = {p: recipe_stats(result, p, [p], reps=reps, seed=seed) for p in ranked}
+
+    def poi(members: Sequence[str], other: str | None) -> float | None:
+        return None if other is None else improvement(result, list(members), [other])
+
+    rows, doc = [], {"folder": str(folder), "label": result.label, "reps": reps, "seed": seed, "mpc": mpc,
+                     "best_classical": best, "recipes": [], "classical": []}
+    for kind, group in (("recipes", learned), ("classical", classical)):
+        for name, st in group.items():
+            entry = asdict(st) | {"any_seed_left_window": st.any_seed_left_window,
+                                  "p_better_than_mpc": poi(st.members, mpc) if name != mpc else None,
+                                  "p_better_than_best_classical": poi(st.members, best) if name != best else None}
+            doc[kind].append(entry)
+            rows.append((kind, st, entry))
+    (folder / "recipes.json").write_text(json.dumps(doc, indent=1) + "\n")
+
+    fmt = lambda p: "–" if p is None else f"{p:.2f}"  # noqa: E731
+    lines = [f"# Recipes over training seeds: {result.suite or 'scenarios'}", ""]
+    if result.label:
+        lines += [f"**{result.label}**", ""]
+    lines += [f"Statistics over every complete run (scenarios × training seeds × noise seeds), 95 % stratified-bootstrap "
+              f"intervals ({reps} resamples, by scenario), lower is better; P(better): the probability that a run of "
+              f"the row spends less ΔV / ideal than a run of the reference on the same scenario (Agarwal et al. "
+              f"2021). MPC: `{mpc}`; best classical heuristic: `{best}`.", "",
+              "| | members | runs | ΔV / ideal: IQM [95 % CI] | mean [95 % CI] | median | ΔV / episode bound: IQM | "
+              "P(better than the MPC) | P(better than the best heuristic) | worst lon / lat error (°) | violations |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for kind, st, e in rows:
+        flag = "" if st.complete else " (a run ended early)"
+        lines.append(f"| {'**' + st.name + '**' if kind == 'recipes' else st.name}{flag} | {len(st.members)} | "
+                     f"{st.n_runs} | {_ci(st.dv_over_ideal_iqm)} | {_ci(st.dv_over_ideal_mean)} | "
+                     f"{st.dv_over_ideal_median.point:.3f} | {_ci(st.dv_over_bound_iqm)} | "
+                     f"{fmt(e['p_better_than_mpc'])} | {fmt(e['p_better_than_best_classical'])} | "
+                     f"{st.worst_lon_err_deg:.3f} / {st.worst_lat_err_deg:.3f} | {st.violations} |")
+    for name, st in learned.items():
+        lines += ["", f"## {name}: each training seed", "",
+                  "| member | runs | complete | mean ΔV / ideal | max lon error (°) | max lat error (°) | violations |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {s.policy} | {s.n_runs} | {'yes' if s.complete else 'no'} | {s.dv_over_ideal_mean:.3f} | "
+                  f"{s.max_abs_lon_err_deg:.3f} | {s.max_abs_lat_err_deg:.3f} | {s.violations} |" for s in st.seeds]
+        if st.any_seed_left_window:
+            lines += ["", f"**A training seed of `{name}` left the window** (violations above)."]
+    lines += ["", "![performance profiles](recipes.png)", ""]
+    (folder / "recipes.md").write_text("\n".join(lines))
+    _profile_figure(result, learned, classical, folder / "recipes.png")
+    return {"json": folder / "recipes.json", "md": folder / "recipes.md", "png": folder / "recipes.png"}
+
+
+def _profile_figure(result: BenchmarkResult, learned: Mapping[str, RecipeStats],
+                    classical: Mapping[str, RecipeStats], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8.0, 4.8), dpi=120)
+    styles = policy_styles(list(classical) + list(learned))
+    for name, st in list(classical.items()) + list(learned.items()):
+        runs = {}
+        for r in result.runs():
+            if r.policy in st.members and r.complete and r.dv_over_ideal is not None:
+                runs.setdefault(r.scenario, []).append(r.dv_over_ideal)
+        sty = styles.get(name, {})
+        ax.step(TAUS, performance_profile(runs, TAUS), where="post", label=f"{name} ({len(st.members)} network"
+                f"{'s' if len(st.members) != 1 else ''})" if name in learned else name,
+                color=sty.get("color"), lw=2.6 if name in learned else 1.4, ls="-" if name in learned else "--")
+    ax.set_xlabel("τ: ΔV / ideal ΔV")
+    ax.set_ylabel("fraction of runs with ΔV / ideal ≤ τ")
+    ax.set_title("Performance profiles (every scenario × seed; solid: recipes over training seeds)", fontsize=10)
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right", ncol=2)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
