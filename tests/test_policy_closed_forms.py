@@ -1,6 +1,5 @@
-"""Tests that kill mutants of the classical policies (agents/policies/lqr.py, tpm.py, nav.py) that survived the rest
-of the suite (docs/reliability.md, "Mutation testing"). Each checks a documented property against an independent
-computation (closed forms, a Riccati iteration instead of scipy's DARE solver, a root of the orbit balance), not
+"""The classical policies (agents/policies/lqr.py, tpm.py, nav.py): each test checks a documented property against
+an independent computation (closed forms, a Riccati iteration instead of scipy's DARE solver, a root of the orbit balance), not
 the code's own captured output."""
 from __future__ import annotations
 
