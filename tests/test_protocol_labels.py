@@ -33,7 +33,7 @@ def test_the_benchmark_itself():
     (dict(days=0.5), "0.5 days"),
     (dict(seeds=[0]), "seed 0"),
     (dict(seeds=[0, 1]), "seeds 0,1"),
-    (dict(seeds=[]), "seeds "),
+    (dict(seeds=[]), "no seeds"),
 ])
 def test_each_reason(kw, why):
     ok, label = suite_label(_rec(**kw))

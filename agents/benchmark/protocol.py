@@ -20,6 +20,8 @@ def _days(x: float) -> str:
 
 
 def _seeds(seeds: Sequence[int]) -> str:
+    if not seeds:
+        return "no seeds"
     return "seeds " + ",".join(map(str, seeds)) if len(seeds) != 1 else f"seed {seeds[0]}"
 
 
