@@ -60,7 +60,7 @@ def test_reasons_together_and_records_without_a_source():
         assert suite_label({**old, "suite": name}) == (True, "")
     assert suite_label({**old, "suite": "scenarios"}) == (False, "not a benchmark result: named scenarios, not a suite")
     assert suite_label({**old, "suite": "mine"}) == (False, "not a benchmark result: a user suite (a suite file)")
-    assert suite_label({"suite": "test"}) == (False, "not a benchmark result: seeds ")
+    assert suite_label({"suite": "test"}) == (False, "not a benchmark result: no seeds")
 
 
 def test_single_scenario_label():
