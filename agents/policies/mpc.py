@@ -47,25 +47,13 @@ Problem solved at every planning epoch t (every ``replan_hours``, in whole contr
   factorisation is reused — an interior-point method has no warm start of the iterate). A failed solve (status not
   Solved / AlmostSolved, or a non-finite solution) keeps playing the rest of the previous plan, or zero thrust when
   none is left, and counts it in :attr:`MPCPolicy.solver_failures`.
-  Speed (``python benchmarks/bench_mpc.py``): (1) the program is scaled so that its unknowns are
-  O(1)–O(10) (Δv and velocities in mm/s, positions in km): 12.8–14.8 interior-point iterations per solve instead of
-  16.5–17.0 with positions in metres, and a linear solve accurate enough without Clarabel's iterative refinement
-  (``solver_refine_max_iter: 0``: each iteration ~40 % cheaper); (2) the velocities are eliminated from the
-  dynamics (exact, :class:`ConvexPlanner`, ``position_only``): 3N equality rows and unknowns instead of 6N, 18 %
-  less per solve. Together 2.8–3.1× less CPU per solve (2.6–2.7 ms against 7.4–8.5 ms), the plans within 6e-5 m/s
-  and the objective within 1e-4 mm/s of the original form's; over 30 days of the default and the
-  val-115w-2026-eutelsat scenarios the ΔV moves by −3.0e-6 and −1.7e-4 m/s (−0.0004 %, −0.005 %), the max errors by
-  < 1e-7° (``bench_mpc.py --days 30 --closed-loop [--scenario val-115w-2026-eutelsat]``). A one-year run of the
-  default scenario costs 21–22 s of CPU instead of 40–46 s (``bench_baselines.py --policy mpc``, 2026-12-20, the two
-  versions back to back); its ΔV is 50.51 instead of 50.55 m/s/yr, and the old code at solver_tol 1e-9 also gives
-  50.51: the year's sensitivity to solver precision, not a change of the controller. A solve that does not end
-  Solved/AlmostSolved is repeated once with the default refinement (:attr:`ConvexPlanner.retries`) before it
-  counts as a failure. The thrust rotation of every step is one compiled call
-  (:func:`station_to_satellite_rsw_nb`).
-  Measured and not taken: tolerances 1e-6/1e-5 (−0.5/−1 iteration, plans 1e-4 m/s off), no equilibration (no
-  gain), the condensed form (all of δ eliminated, window rows dense in the Δv: 2.2× SLOWER per solve), the faer solver
-  (slower), looser free-motion tolerances (output every Δt bounds the step: rtol 1e-8 saves 13 % of the
-  propagation for 2.5 m of prediction error).
+  Speed: the program is scaled so that its unknowns are O(1)–O(10) (Δv and velocities in mm/s, positions in km),
+  which needs fewer interior-point iterations and no iterative refinement (``solver_refine_max_iter: 0``), and the
+  velocities are eliminated from the dynamics rows (exact: :class:`ConvexPlanner`, ``position_only``; 3N equality
+  rows instead of 6N). A solve that does not end Solved/AlmostSolved is repeated once with the default refinement
+  (:attr:`ConvexPlanner.retries`) before it counts as a failure. The thrust rotation of every step is one compiled
+  call (:func:`station_to_satellite_rsw_nb`). The measurements behind these choices, and those not taken:
+  docs/baselines.md ("`mpc`"); ``python benchmarks/bench_mpc.py`` compares the forms side by side.
 
 Estimator: the policy plans from the observation it is given. The registry puts it behind the navigation filter
 (:class:`agents.nav.NavFilteredPolicy`: the raw GPS velocity noise, 0.05 m/s, propagated over a day, would put
@@ -73,30 +61,10 @@ Estimator: the policy plans from the observation it is given. The registry puts 
 station state at t = k·Δt after the config epoch, as the target point method does (needs ``epoch_range_days = 0``).
 Measured over 30 days (default scenario, seed 0): 9.93 m/s/yr behind the filter, 14.88 on the raw fix.
 
-Parameters (``configs/mpc.yaml``) and why — one-year runs of the default scenario (143°E from 2024-03-21, Next-ETS,
-full model, GPS noise, seed 0; ΔV over the year / over days 30–365, the ideal of those days being 53.28 m/s/yr;
-measured with the earlier solver settings: the default now gives 50.51 over the year, see Solver):
-
-============================================  =====================  ==================================
-setting                                        ΔV [m/s/yr]            max |λ|, |φ| [deg]; time/yr
-============================================  =====================  ==================================
-default (1 d horizon, 3 h, ±0.05° − 0.004°)    50.55 / 54.21          0.0460, 0.0460; 21–22 s one core
-GPS noise off                                  50.11 / 53.71          0.0460, 0.0460
-error target ±0.025° − 0.004°                  53.16 / 55.56          0.0211, 0.0210
-error target ±0.1° − 0.004°                    47.16 / 51.15          0.0960, 0.0960
-re-plan every 1.5 h / 6 h                      50.58 / 50.65          0.046
-horizon 2 d / 4 d                              50.36 / 50.31          0.046; ~2.2× / ~4.9× the time
-============================================  =====================  ==================================
-
-* horizon 1 day (N = 48): the daily structure (the nodes, the eccentricity's daily libration) is inside one day;
-  2 and 4 days save 0.4 % and 0.5 % for 2.2× and 4.9× the planning time (4 d: 130 s per simulated year).
-* re-planning every 6 intervals (3 h): 1.5 h or 6 h change the ΔV by < 0.2 %.
-* error target 0.5 × the window (±0.05°) − 0.004° navigation margin: the year's max |λ|, |φ| come out at 0.0460°
-  (the target is reached, never passed: behind the filter the prediction error over 3 h is a few metres).
-* minimum fuel drives the state to the target's edge and holds it there: the inclination vector grows from ~0 to
-  the target in the first ~17 days for free, which is why the one-year ΔV is below the scenario's ideal (52.07,
-  which cancels the whole drift) and why a wider target is cheaper over one year; from day 30 on the rate is
-  1.018× the ideal of those days (1.008× without GPS noise).
+Parameters: ``configs/mpc.yaml`` (the defaults of :class:`MPCConfig`, tested equal): a 1-day horizon (the daily
+structure — the nodes, the eccentricity's daily libration — lies inside one day), re-planning every 3 h, the error
+target 0.5 × the window minus a 0.004° navigation margin. Minimum fuel drives the state to the target's edge and
+holds it there, so a wider target is cheaper. Each setting's measured effect: docs/baselines.md ("`mpc`").
 
 Env settings required (checked, ValueError naming the key otherwise): ``action_mode = "throttle"``,
 ``action_frame = "RSW"``, ``epoch_range_days = 0``. Everything else (thrust, mass, station, window, force model,
@@ -257,7 +225,7 @@ class ConvexPlanner:
                             if col >= 0 and mat[i, j] != 0.0:
                                 add(r + i, col, -mat[i, j])
                 r += 3
-        else:  # the original form: δ_{k+1} − A δ_k − B Δv_k = 0 (kept for benchmarks/bench_mpc.py and the tests)
+        else:  # the original form δ_{k+1} − A δ_k − B Δv_k = 0: the reference the tests check the eliminated one against
             for k in range(n):
                 for i in range(6):
                     add(r + i, self.i_d + 6 * k + i, 1.0)
