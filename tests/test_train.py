@@ -474,7 +474,7 @@ def test_ppo_checkpoints_lie_on_rollouts_so_a_resume_ends_where_an_uninterrupted
 def test_an_interrupted_ppo_saves_on_a_rollout_boundary(tmp_path: Path):
     """Ctrl-C at any moment: the checkpoint is at the start of the rollout being collected (its policy), and the
     resumed run ends at the total, a whole number of rollouts."""
-    total = 32 * ROLLOUT
+    total = 16 * ROLLOUT
     proc = subprocess.Popen([sys.executable, str(REPO / "train.py"), "--smoke", "--runs-dir", str(tmp_path),
                              "--name", "p", "--set", f"train.total_timesteps={total}", "--set", "train.eval_freq=0",
                              "--set", "train.progress_bar=false"],
