@@ -2,6 +2,7 @@
 an incomplete run is never a score."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from agents.benchmark.recipes import improvement, recipe_stats
@@ -112,3 +113,47 @@ def test_recipe_cli_errors_exit_2(args, msg, capsys, monkeypatch):
     monkeypatch.setattr(cli, "rewrite_report", lambda folder: 0)  # the page itself is not what is tested here
     assert cli.main(args) == 2
     assert msg in capsys.readouterr().err
+
+
+def test_recipe_messages_and_runs_without_a_yardstick():
+    res = _result(RUNS)
+    with pytest.raises(ValueError) as exc:
+        recipe_stats(res, "x", ["a", "zz"])
+    assert str(exc.value) == "recipe members ['zz'] have no runs in folder (policies there: ['a', 'b', 'mpc'])"
+    with pytest.raises(ValueError) as exc:
+        recipe_stats(res, "x", [])
+    assert str(exc.value).startswith("recipe members [] have no runs in folder")
+    no_ideal = [RunResult("n", "s1", 0, 365.0, True, 50.0, None, None, 0.01, 0.02, 0, 0.0, "baseline")]
+    with pytest.raises(ValueError) as exc:
+        recipe_stats(_result(no_ideal), "n", ["n"])
+    assert str(exc.value) == "recipe 'n': no complete run with an ideal ΔV"
+    no_bound = [RunResult("n", s, k, 365.0, True, 50.0, 1.0 + 0.01 * k, None, 0.01, 0.02, 0, 0.0, "baseline")
+                for s in ("s1", "s2") for k in range(3)]
+    st = recipe_stats(_result(no_bound), "n", ["n"], reps=50)
+    assert st.dv_over_bound_iqm is None and st.dv_over_ideal_median.point == pytest.approx(1.01)
+    assert st.n_scenarios == 2 and st.n_runs == 6 and st.seeds[0].n_runs == 6
+    assert st.seeds[0].dv_over_ideal_mean == pytest.approx(1.01) and st.worst_lat_err_deg == 0.02
+
+
+def test_recipe_intervals_are_the_stratified_bootstrap_of_its_scores():
+    from agents.benchmark.stats import stratified_bootstrap
+
+    st = recipe_stats(_result(RUNS), "ppo", ["a", "b"], reps=300, seed=4)
+    scores = {s: [r.dv_over_ideal for r in RUNS if r.policy in ("a", "b") and r.scenario == s] for s in ("s1", "s2")}
+    bound = {s: [r.dv_over_bound for r in RUNS if r.policy in ("a", "b") and r.scenario == s] for s in ("s1", "s2")}
+    for got, stat in ((st.dv_over_ideal_iqm, "iqm"), (st.dv_over_ideal_mean, "mean"), (st.dv_over_ideal_median, "median")):
+        assert (got.point, got.low, got.high) == stratified_bootstrap(scores, stat, reps=300, seed=4)
+    b = st.dv_over_bound_iqm
+    assert (b.point, b.low, b.high) == stratified_bootstrap(bound, "iqm", reps=300, seed=4)
+    assert st.violations == 0 and st.worst_lat_err_deg == 0.03
+
+
+def test_recipe_record_names_its_members_and_a_seed_with_no_complete_run():
+    runs = RUNS + [_run("c", "s1", 0, 1.3, lat=0.06, complete=False)]
+    st = recipe_stats(_result(runs), "ppo", ["a", "c"], reps=50)
+    assert st.name == "ppo" and st.members == ("a", "c")
+    c = st.seeds[1]
+    assert c.complete is False and c.n_runs == 1 and np.isnan(c.dv_over_ideal_mean) and c.max_abs_lat_err_deg == 0.06
+    default = recipe_stats(_result(RUNS), "ppo", ["a", "b"])
+    assert default == recipe_stats(_result(RUNS), "ppo", ["a", "b"], reps=2000, seed=0)
+    assert default.dv_over_ideal_iqm != recipe_stats(_result(RUNS), "ppo", ["a", "b"], reps=2001).dv_over_ideal_iqm

@@ -65,17 +65,37 @@ def test_performance_profile_by_hand():
 
 
 @pytest.mark.parametrize("call, msg", [
-    (lambda: aggregate({}), "no tasks"),
-    (lambda: aggregate({"a": [1.0, float("nan")]}), "task 'a': scores must be finite"),
-    (lambda: aggregate({"a": []}), "task 'a'"),
-    (lambda: aggregate({"a": [1.0]}, "mode"), "unknown statistic 'mode'"),
-    (lambda: stratified_bootstrap({"a": [1.0]}, confidence=1.0), "confidence must be in"),
-    (lambda: stratified_bootstrap({"a": [1.0]}, reps=0), "reps must be at least 1"),
-    (lambda: probability_of_improvement({"a": [1.0]}, {"b": [1.0]}), "share no task"),
+    (lambda: aggregate({}), "no tasks: scores must map at least one task to its runs"),
+    (lambda: aggregate({"a": [1.0, float("nan")]}), "task 'a': scores must be finite and at least one, got [1.0, nan]"),
+    (lambda: aggregate({"a": []}), "task 'a': scores must be finite and at least one, got []"),
+    (lambda: aggregate({"a": [1.0]}, "mode"), "unknown statistic 'mode'; valid: ['iqm', 'mean', 'median']"),
+    (lambda: stratified_bootstrap({"a": [1.0]}, "mode"), "unknown statistic 'mode'; valid: ['iqm', 'mean', 'median']"),
+    (lambda: stratified_bootstrap({"a": [1.0]}, confidence=1.0), "confidence must be in (0, 1), got 1.0"),
+    (lambda: stratified_bootstrap({"a": [1.0]}, confidence=0.0), "confidence must be in (0, 1), got 0.0"),
+    (lambda: stratified_bootstrap({"a": [1.0]}, reps=0), "reps must be at least 1, got 0"),
+    (lambda: probability_of_improvement({"a": [1.0]}, {"b": [1.0]}), "X and Y share no task"),
 ])
 def test_bad_input_is_named(call, msg):
-    with pytest.raises(ValueError, match=msg):
+    with pytest.raises(ValueError) as exc:
         call()
+    assert str(exc.value) == msg
+
+
+def test_bootstrap_is_the_percentile_interval_of_per_task_resamples():
+    """Against the definition written out: each resample draws every task's runs with replacement from that task
+    (numpy's integers(0, n, n) in task order), the statistic of the pooled draw; the interval is the 2.5th and 97.5th
+    percentile of the resampled statistics. Ten distinct runs make those percentiles differ from any nearby ones."""
+    from scipy import stats as sps
+
+    scores = {"a": np.arange(10.0), "b": np.arange(10.0, 16.0) ** 1.5}
+    for statistic, f in (("iqm", lambda x: sps.trim_mean(x, 0.25)), ("mean", np.mean), ("median", np.median)):
+        rng = np.random.default_rng(5)
+        draws = [f(np.concatenate([t[rng.integers(0, t.size, t.size)] for t in scores.values()])) for _ in range(500)]
+        point, lo, hi = stratified_bootstrap(scores, statistic, reps=500, seed=5)
+        assert point == pytest.approx(f(np.concatenate(list(scores.values()))), abs=1e-12)
+        assert (lo, hi) == pytest.approx(tuple(np.percentile(draws, [2.5, 97.5])), abs=1e-12), statistic
+        assert stratified_bootstrap(scores, statistic, reps=500, seed=5, confidence=0.9)[1:] == pytest.approx(
+            tuple(np.percentile(draws, [5.0, 95.0])), abs=1e-12)
 
 
 def test_against_brute_force_definitions():
@@ -89,3 +109,13 @@ def test_against_brute_force_definitions():
         a, b = rng.integers(0, 5, size=rng.integers(1, 7)), rng.integers(0, 5, size=rng.integers(1, 7))
         pairs = np.mean([(ai < bj) + 0.5 * (ai == bj) for ai in a for bj in b])
         assert probability_of_improvement({"t": a}, {"t": b}) == pytest.approx(pairs, abs=1e-12)
+
+
+def test_bootstrap_defaults_and_the_smallest_resample_count():
+    scores = {"a": np.linspace(1.0, 2.0, 11) ** 1.3, "b": np.linspace(3.0, 4.0, 7) ** 0.7}  # distinct values
+    default = stratified_bootstrap(scores)
+    assert default == stratified_bootstrap(scores, "iqm", reps=2000, confidence=0.95, seed=0)
+    assert default != stratified_bootstrap(scores, "iqm", reps=2001) != stratified_bootstrap(scores, "iqm", seed=1)
+    scores = {"a": [1.0, 2.0, 4.0], "b": [3.0, 5.0]}
+    point, lo, hi = stratified_bootstrap(scores, "mean", reps=1)  # one resample: the interval is that resample
+    assert lo == hi and point == pytest.approx(3.0)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .results import BenchmarkResult, RunResult
-from .stats import aggregate, probability_of_improvement, stratified_bootstrap
+from .stats import probability_of_improvement, stratified_bootstrap
 
 
 @dataclass(frozen=True)
@@ -110,7 +110,3 @@ def improvement(result: BenchmarkResult, x: Sequence[str], y: Sequence[str]) -> 
     return probability_of_improvement(_scores(_runs(result, x), "dv_over_ideal"),
                                       _scores(_runs(result, y), "dv_over_ideal"))
 
-
-def aggregate_ratio(result: BenchmarkResult, members: Sequence[str], statistic: str = "iqm") -> float:
-    """``statistic`` of ΔV / ideal over the complete runs of ``members`` (no interval)."""
-    return aggregate(_scores(_runs(result, members), "dv_over_ideal"), statistic)
