@@ -52,6 +52,7 @@ FIX_DR, FIX_DV, PROPELLANT, PREV_ACTION = 0, 3, 14, 16
 LON_ERR, LAT_ERR = 6, 7
 # status codes of nav_update_nb (≥ 0: the row whose step time is outside the frame table)
 OK = -1
+COAST, RESTART = -1, -2  # nav_update_nb's ``which`` besides a gain's index: no new fix; restart at the fix
 
 
 @numba.njit(cache=True)
@@ -161,16 +162,18 @@ def thrust_response_nb(obs, fixes, mass, thrust_n, dt_s, action_on, pulse_min_s,
 
 
 @numba.njit(cache=True)
-def nav_update_nb(obs, state, phi, gam, gain, gamma_full, arc_coefs, tides, pos_scale_m, vel_scale_mps, omega,
+def nav_update_nb(obs, state, phi, gam, gains, gamma_full, arc_coefs, tides, pos_scale_m, vel_scale_mps, omega,
                   mass0_kg, thrust_n, dt_s, radial, srp_per_mass, sun_col, r0_m, action_on, pulse_min_s,
                   span_end_s, zoh_exact, throttle, inertial, natural, frame_meta, frame_values, r_station_itrf,
-                  z_out, state_out):
+                  which, z_out, state_out):
     """One filter step (NavFilter.update) for observations (N, 19) and states (N, 11) into z_out (N, 9) and
     state_out (N, 11). Returns OK, or the first row whose thrust step time is outside [0, span_end_s] (inertial).
 
     Per row: y = the fix with the rotating-frame velocity; z⁻ = Φ z + Γ (u + a_nat) (``zoh_exact``), else
-    Φ z + Γ a_nat plus the thrust arc's response (:func:`thrust_row_nb`); z⁺ = z⁻ + L (y − z⁻[:6]); a fresh row
-    (initialized flag 0) restarts at the fix."""
+    Φ z + Γ a_nat plus the thrust arc's response (:func:`thrust_row_nb`); z⁺ = z⁻ + L (y − z⁻[:6]) with
+    L = ``gains[which[i]]`` (G, n, 6), or z⁻ where ``which`` (N,) is COAST (the observation holds an old fix: the
+    filter coasts on its model); a fresh row (initialized flag 0) restarts at the fix, and so does a row whose
+    ``which`` is RESTART (a fix after a long outage), keeping its step count."""
     nz = phi.shape[0]
     y = np.empty(6)
     acc = np.empty(3)
@@ -211,18 +214,22 @@ def nav_update_nb(obs, state, phi, gam, gain, gamma_full, arc_coefs, tides, pos_
                 return i
             for k in range(6):
                 zp[k] += dz[k]
-        if fresh:
+        if fresh or which[i] == RESTART:
             for k in range(nz):
                 z_out[i, k] = 0.0
             for k in range(6):
                 z_out[i, k] = y[k]
+        elif which[i] == COAST:  # no new fix: the prediction is the estimate
+            for k in range(nz):
+                z_out[i, k] = zp[k]
         else:
+            g = which[i]
             for k in range(6):  # the innovation, in place of y
                 y[k] = y[k] - zp[k]
             for k in range(nz):
                 s1 = 0.0
                 for j in range(6):
-                    s1 += gain[k, j] * y[j]
+                    s1 += gains[g, k, j] * y[j]
                 z_out[i, k] = zp[k] + s1
         for k in range(nz):
             state_out[i, k] = z_out[i, k]

@@ -70,6 +70,10 @@ def mass_from_obs(obs: np.ndarray, mass0_kg: float) -> np.ndarray:
 class Policy(ABC):
     """Base of the reference policies: the env scaling, observation decoding and thrust-fraction encoding."""
 
+    # A policy that reads the operations options' observation entries (after GeoSK-v0's 19: the fix's age, the
+    # thrusters' health) sets this; the others get the first 19 in ``_act``.
+    reads_ops_extras: bool = False
+
     def __init__(self, env_config: GeoSKConfig | str | Path | dict | None = None):
         from geosk_env.env import resolve_config
 
@@ -100,7 +104,7 @@ class Policy(ABC):
         if obs.shape[-1:] != (dim,) or obs.ndim not in (1, 2):
             raise ValueError(f"observation must have shape ({dim},) or (N, {dim}), got {obs.shape}")
         obs2 = obs.reshape(1, dim) if single else obs
-        if dim != OBS_DIM:  # the operations entries follow GeoSK-v0's 19: the policies read those
+        if dim != OBS_DIM and not self.reads_ops_extras:  # the operations entries follow GeoSK-v0's 19
             obs2 = obs2[:, :OBS_DIM]
         n = obs2.shape[0]
         if not np.isfinite(obs2).all():
@@ -132,7 +136,8 @@ class Policy(ABC):
 
     @abstractmethod
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Actions (N, 3) and the new state from observations (N, 19) and the state (N, ·)."""
+        """Actions (N, 3) and the new state from observations (N, 19; N, 19 + extras with ``reads_ops_extras``)
+        and the state (N, ·)."""
 
     # -- helpers ---------------------------------------------------------------------------------------------
     def relative_state(self, obs: np.ndarray) -> np.ndarray:

@@ -56,6 +56,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from geosk_env.config import GeoSKConfig
+from geosk_env.dynamics.constants import SECONDS_PER_DAY
 from geosk_env.dynamics.frames import META_SIZE as FRAME_META_SIZE
 from geosk_env.dynamics.frames import N_COLS as FRAME_N_COLS
 from geosk_env.dynamics.frames import build_frame_table
@@ -218,6 +219,12 @@ class NavFilter:
         observer = bias_observer(ad, bd, c.gps_noise.sigmas(), s.filter_accel_sigma_mps2, s.filter_bias_walk_mps2)
         self.phi, self.gam, self.gain = (np.ascontiguousarray(m, dtype=float)
                                          for m in (observer.phi, observer.gam, observer.gain))
+        # the gain of a fix k steps after the previous one (k = 1..): with a fix every step, the steady gain alone;
+        # with the navigation option's sparse fixes and outages, the gains after coasting up to a day
+        self.gains = self.gain[None]
+        if c.navigation is not None:  # up to a day of coasting (a longer gap restarts the filter at the fix)
+            self.gains = np.ascontiguousarray(observer.gains_after_coasting(
+                c.navigation.fix_every, max(int(round(SECONDS_PER_DAY / self.dt_s)), c.navigation.fix_every)))
         self._natural = (StationAccel.build(c.force_model_resolved, self.r0, spacecraft=c.spacecraft_model)
                          if s.filter_natural_accel else None)
         self._init_thrust_model(c, a_c, b_c)
@@ -330,10 +337,24 @@ class NavFilter:
             raise ValueError(f"navigation filter: non-finite observation {first_non_finite(obs)}")
         return obs, state
 
-    def update(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Filtered (N, 9) estimates [m, m/s, m/s²] and the new state, from observations (N, 19) and the state."""
+    def update(self, obs: np.ndarray, state: np.ndarray,
+               coast: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Filtered (N, 9) estimates [m, m/s, m/s²] and the new state, from observations (N, 19) and the state.
+
+        ``coast`` (N,) ints, with the ``navigation`` option: 0 where the observation holds a fix already filtered
+        (``fix_age_days`` > 0: the row coasts on the model, without a measurement update), else the steps since the
+        previous fix: its gain weighs the coasting (:attr:`gains`), and after more than a day without a fix the
+        filter restarts at the new one (its constant-bias model drifts by ~5 km a day when it coasts, and the gain
+        would put that into the bias). None: a new fix every step."""
         obs, state = self.check_input(obs, state)
         n = obs.shape[0]
+        if coast is None:
+            which = np.zeros(n, dtype=np.int64)
+        else:
+            c = np.asarray(coast).reshape(-1)
+            if c.shape != (n,) or np.any(c < 0):
+                raise ValueError(f"navigation filter: coast must be ({n},) non-negative step counts, got {coast!r}")
+            which = np.where(c > len(self.gains), _nav_nb.RESTART, c - 1).astype(np.int64)  # 0 → COAST (−1)
         z, new_state = np.empty((n, 9)), np.empty((n, self.STATE_DIM))
         nat = self._natural
         # compiled (agents/policies/_nav_nb.nav_update_nb), per row: the fix's velocity is the INERTIAL difference
@@ -343,12 +364,12 @@ class NavFilter:
         thrust_n, dt_s, action_on, pulse_min_s, span_end_s, throttle, inertial, gamma_full, arc_coefs, meta, \
             values, r_itrf = self._thrust_args()
         bad = _nav_nb.nav_update_nb(
-            obs, state, self.phi, self.gam, self.gain, gamma_full, arc_coefs,
+            obs, state, self.phi, self.gam, self.gains, gamma_full, arc_coefs,
             _NO_TIDES if nat is None else nat.tide_table, self.pos_scale_m, VEL_SCALE_MPS, OMEGA_STATION,
             self.mass0_kg, thrust_n, dt_s, 0.0 if nat is None else nat.radial,
             0.0 if nat is None else nat.srp_per_mass, OBS_SUN.start, self.r0 if nat is None else nat.r0_m,
             action_on, pulse_min_s, span_end_s, bool(self.zoh_exact), throttle, inertial, nat is not None, meta,
-            values, r_itrf, z, new_state)
+            values, r_itrf, which, z, new_state)
         if bad != _nav_nb.OK:
             self._raise_step_time(state[bad, self.C_FIXES])
         return z, new_state
@@ -373,6 +394,8 @@ class NavFilteredPolicy(Policy):
     ``plans`` and ``burns()``).
     """
 
+    reads_ops_extras = True  # coasts on a held fix; passes the entries to the wrapped policy
+
     def __init__(self, policy: Policy, env_config: GeoSKConfig | None = None,
                  obs_config: FilterSettings | Mapping[str, Any] | None = None):
         if not isinstance(policy, Policy):
@@ -390,6 +413,10 @@ class NavFilteredPolicy(Policy):
         self.lon_hw_rad = math.radians(self.env_config.window.lon_halfwidth_deg)
         self.lat_hw_rad = math.radians(self.env_config.window.lat_halfwidth_deg)
         self.name = f"{getattr(policy, 'name', type(policy).__name__)}+nav"
+        from geosk_env.engine import obs_extra_names
+
+        extra = obs_extra_names(self.env_config)
+        self._age_col = extra.index("fix_age_days") if "fix_age_days" in extra else None
 
     def __getattr__(self, name: str) -> Any:
         policy = self.__dict__.get("policy")
@@ -402,7 +429,8 @@ class NavFilteredPolicy(Policy):
         self.policy.reset()
 
     def initial_state(self, n: int) -> np.ndarray:
-        return np.concatenate([self.filter.initial_state(n), self.policy.initial_state(n)], axis=1)
+        since = [np.zeros((n, 1))] if self._age_col is not None else []  # steps since the last fix
+        return np.concatenate([self.filter.initial_state(n), *since, self.policy.initial_state(n)], axis=1)
 
     def filtered_observation(self, obs: np.ndarray, z: np.ndarray) -> np.ndarray:
         """The env-format observation (N, 19) float64 of the filtered states z (N, ≥6) and the raw obs (N, 19)."""
@@ -421,7 +449,23 @@ class NavFilteredPolicy(Policy):
 
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         nf = self.filter.STATE_DIM
-        z, filter_state = self.filter.update(obs, state[:, :nf])
-        actions, policy_state = self.policy.predict(self.filtered_observation(obs, z), state=state[:, nf:])
+        # the operations entries: a held fix (its age > 0) is not measured again, the filter coasts; the entries
+        # pass on to the wrapped policy after the filtered 19
+        obs19, extras = obs[:, :OBS_DIM], obs[:, OBS_DIM:]
+        coast = None
+        if self._age_col is not None:  # the steps since the last fix (a state column after the filter's)
+            since = state[:, nf] + 1.0
+            fresh = extras[:, self._age_col] <= 0.0
+            coast = np.where(fresh, since, 0.0).astype(np.int64)
+            since = np.where(fresh, 0.0, since)
+            nf_all = nf + 1
+        else:
+            nf_all = nf
+        z, filter_state = self.filter.update(obs19, state[:, :nf], coast)
+        filtered = self.filtered_observation(obs19, z)
+        if extras.shape[1]:
+            filtered = np.concatenate([filtered, extras], axis=1)
+        actions, policy_state = self.policy.predict(filtered, state=state[:, nf_all:])
         policy_state = np.asarray(policy_state, dtype=float).reshape(obs.shape[0], -1)
-        return actions, np.concatenate([filter_state, policy_state], axis=1)
+        mine = [filter_state] if coast is None else [filter_state, since[:, None]]
+        return actions, np.concatenate([*mine, policy_state], axis=1)

@@ -131,6 +131,33 @@ class BiasObserver:
     gam: np.ndarray   # (n, 3)
     h: np.ndarray     # (6, n), the fix measures x
     gain: np.ndarray  # (n, 6)
+    qn: np.ndarray | None = None  # (n, n) the process noise per step
+    rv: np.ndarray | None = None  # (6, 6) the fix's noise
+
+    def gains_after_coasting(self, fix_every: int, max_coast: int) -> np.ndarray:
+        """Kalman gains (max_coast, n, 6) for a fix that comes k = 1..max_coast steps after the previous one.
+
+        With a fix every N = ``fix_every`` steps the steady state is that of the N-step model (Φᴺ, Σᵢ<ᴺ ΦⁱQΦⁱᵀ;
+        solve_discrete_are); from its a-posteriori covariance P⁺ the covariance k steps on is
+        P⁻(k) = Φᵏ P⁺ Φᵏᵀ + Σᵢ<ₖ Φⁱ Q Φⁱᵀ and the gain P⁻Hᵀ(HP⁻Hᵀ + R)⁻¹ (Simon 2006, §5.1): a fix after an
+        outage weighs what the coasting lost. Gain k = N is the N-step steady-state gain."""
+        if self.qn is None or self.rv is None:
+            raise ValueError("gains_after_coasting needs the observer's noise (qn, rv): build it with bias_observer")
+        n_every, phi, qn, h, rv = int(fix_every), self.phi, self.qn, self.h, self.rv
+        if n_every < 1 or max_coast < 1:
+            raise ValueError(f"fix_every and max_coast must be >= 1, got {fix_every}, {max_coast}")
+        phis, qs = [np.eye(phi.shape[0])], [np.zeros_like(qn)]  # Φᵏ and Σᵢ<ₖ ΦⁱQΦⁱᵀ, k = 0..
+        for _ in range(max(n_every, max_coast)):
+            qs.append(qs[-1] + phis[-1] @ qn @ phis[-1].T)
+            phis.append(phi @ phis[-1])
+        p_pri = sla.solve_discrete_are(phis[n_every].T, h.T, qs[n_every] + np.eye(phi.shape[0]) * 1e-30, rv)
+        k_n = p_pri @ h.T @ np.linalg.inv(h @ p_pri @ h.T + rv)
+        p_post = (np.eye(phi.shape[0]) - k_n @ h) @ p_pri
+        out = np.empty((max_coast, phi.shape[0], 6))
+        for k in range(1, max_coast + 1):
+            p_k = phis[k] @ p_post @ phis[k].T + qs[k]
+            out[k - 1] = p_k @ h.T @ np.linalg.inv(h @ p_k @ h.T + rv)
+        return out
 
 
 def bias_observer(ad: np.ndarray, bd: np.ndarray, gps_sigmas: Sequence[float], accel_sigma_mps2: float,
@@ -165,7 +192,7 @@ def bias_observer(ad: np.ndarray, bd: np.ndarray, gps_sigmas: Sequence[float], a
     h[:, :6] = np.eye(6)
     p = sla.solve_discrete_are(phi.T, h.T, qn, rv)  # predicted (a priori) covariance
     gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + rv)
-    return BiasObserver(phi, gam, h, gain)
+    return BiasObserver(phi, gam, h, gain, qn, rv)
 
 
 # ----------------------------------------------------------------------------------------------------------------
