@@ -86,6 +86,17 @@ class BaselineSpec:
     env_overrides: dict[str, Any]
     build: Callable[[GeoSKConfig], Policy]
     nav_build: Callable[[GeoSKConfig], Policy] | None = None  # the policy put behind the filter (default: build)
+    thrusters_env: dict[str, Any] | None = None  # its settings on a scenario with thrusters (None: it cannot fly them)
+
+    def overrides(self, scenario: GeoSKConfig, name: str) -> dict[str, Any]:
+        """The env settings this baseline imposes on ``scenario``; ValueError if it cannot fly the scenario's
+        thrusters (it commands GeoSK-v0's thrust vector)."""
+        if scenario.thrusters is None:
+            return dict(self.env_overrides)
+        if self.thrusters_env is None:
+            raise ValueError(f"{name} commands a thrust vector and cannot fly this scenario's body-fixed thrusters; "
+                             f"'{name}{THRUSTERS_SUFFIX}' flies it with its vector allocated to them")
+        return dict(self.thrusters_env)
 
 
 def _tpm(case: int, variant: str = "") -> BaselineSpec:
@@ -122,8 +133,10 @@ def _mpc(config: str = "mpc.yaml", what: str = "") -> BaselineSpec:
     def raw(cfg: GeoSKConfig) -> Policy:  # behind '+nav' the filter comes from the suffix
         return MPCPolicy(cfg, packaged_config(config))
 
+    # on a scenario's thrusters it plans each thruster's on-time and flies the scenario's mode (on/off: pulse)
     return BaselineSpec("receding-horizon minimum-fuel MPC (SOCP, Clarabel) behind the navigation filter" + what,
-                        {"action_mode": "throttle", "action_frame": "RSW"}, build, nav_build=raw)
+                        {"action_mode": "throttle", "action_frame": "RSW"}, build, nav_build=raw,
+                        thrusters_env={"action_frame": "RSW"})
 
 
 def _oracle(cfg: GeoSKConfig) -> Policy:
@@ -223,6 +236,10 @@ def with_policy_env(scenario: GeoSKConfig, policy_env: dict[str, Any], name: str
     if bad:
         raise ValueError(f"{name}: a policy may set only {list(POLICY_ENV_KEYS)} of the env; it asks for {bad}, "
                          "which belong to the scenario")
+    mode = policy_env.get("action_mode", scenario.action_mode)
+    if scenario.firing is not None and scenario.firing.active and mode != scenario.action_mode:
+        raise ValueError(f"{name}: this scenario's thrusters fire on/off under firing rules, so its action_mode "
+                         f"{scenario.action_mode!r} is the scenario's; the policy asks for {mode!r}")
     return scenario.with_overrides(**policy_env) if policy_env else scenario
 
 
@@ -285,13 +302,14 @@ def _resolve_named(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
     path = resolve_rl_path(name)
     if path is None and name in BASELINES:
         spec = BASELINES[name]
-        cfg = with_policy_env(scenario, spec.env_overrides, name)
-        return ResolvedPolicy(name, spec.build(cfg), cfg, dict(spec.env_overrides))
+        env = spec.overrides(scenario, name)
+        cfg = with_policy_env(scenario, env, name)
+        return ResolvedPolicy(name, spec.build(cfg), cfg, env)
     if path is None and nav_baseline(name) is not None:
         spec = BASELINES[nav_baseline(name)]
-        cfg = with_policy_env(scenario, spec.env_overrides, name)
-        return ResolvedPolicy(name, NavFilteredPolicy((spec.nav_build or spec.build)(cfg), cfg), cfg,
-                              dict(spec.env_overrides))
+        env = spec.overrides(scenario, name)
+        cfg = with_policy_env(scenario, env, name)
+        return ResolvedPolicy(name, NavFilteredPolicy((spec.nav_build or spec.build)(cfg), cfg), cfg, env)
     if path is None:
         released = released_agents()
         raise ValueError(f"unknown policy {name!r}: not a baseline ({', '.join(BASELINES)}; each also "

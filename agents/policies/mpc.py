@@ -89,7 +89,13 @@ from geosk_env.config import GeoSKConfig, load_config
 from geosk_env.dynamics.checks import check_number
 from geosk_env.dynamics.propagator import FORCE_MODEL_PRESETS, ForceModel, Propagator
 from geosk_env.dynamics.rsw import rsw_rows_nb
+from geosk_env.dynamics.constants import R_EARTH_EQUATORIAL_WGS84, R_SUN
+from geosk_env.dynamics.forces import lighting_ratio_conical_nb
+from geosk_env.dynamics.ideal_dv import sun_unit_eme2000
 from geosk_env.dynamics.station import StationPoint, rsw_basis
+from geosk_env.dynamics.timescales import Epoch
+from geosk_env.observe import OBS_DIM
+from geosk_env.ops.firing import firing_rules_nb
 
 from ..config import ConfigIO
 from .base import Policy, absolute_state, station_states
@@ -335,14 +341,16 @@ class ConvexPlanner:
         self.last_info: dict[str, Any] = {}
 
     def set_rhs(self, free_m: list[np.ndarray], dv_max_mps) -> None:
-        """``dv_max_mps``: the Δv of a full-thrust interval (with thrusters: (K,), one per thruster)."""
+        """``dv_max_mps``: the Δv of a full-thrust interval (with thrusters: (K,), one per thruster, or (N, K), one
+        per interval and thruster)."""
         n = self.n
         b = self.b
         if self.k_thr == 0:
             b[self.r_tau:self.r_tau + n] = dv_max_mps / DV_UNIT
-        else:
+        else:  # (K,) the same every interval, or (N, K) one per interval (the eclipses' zero bounds)
             kn = self.k_thr * n
-            b[self.r_tau:self.r_tau + kn] = np.tile(np.asarray(dv_max_mps, dtype=float), n) / DV_UNIT
+            dv = np.broadcast_to(np.asarray(dv_max_mps, dtype=float), (n, self.k_thr))
+            b[self.r_tau:self.r_tau + kn] = dv.reshape(-1) / DV_UNIT
             b[self.r_tau + kn:self.r_tau + 2 * kn] = 0.0
         r = self.r_win
         for a_i, (_, lim) in enumerate(self.axes):
@@ -441,6 +449,15 @@ class ConvexPlanner:
 
 # state columns
 C_K, C_SINCE, C_INIT, C_PLAN = 0, 1, 2, 3
+ECLIPSE_GRID_S = 30.0  # the grid the MPC finds the shadow ahead on [s] (1/60 of a 30-min interval)
+
+
+@numba.njit(cache=True)
+def lit_fraction_nb(r_sat, r_sun, r_occ, r_sun_radius, out):
+    """The lit fraction of the solar disk (M,) seen from ``r_sat`` (M, 3) with the Sun at ``r_sun`` (M, 3), EME2000
+    [m] (the force model's conical shadow)."""
+    for i in range(r_sat.shape[0]):
+        out[i] = lighting_ratio_conical_nb(r_sat[i], r_sun[i], r_occ, r_sun_radius)
 
 
 @numba.njit(cache=True)
@@ -472,6 +489,8 @@ class MPCPolicy(Policy):
     path (``configs/mpc.yaml``). Diagnostics: :attr:`plans` (one record per planning), :attr:`solver_failures`.
     """
 
+    reads_ops_extras = True  # the thrusters' health flags
+
     def __init__(self, env_config: GeoSKConfig | str | Path | dict | None = None,
                  mpc_config: MPCConfig | str | Path | Mapping | None = None, max_episode_steps: int | None = None):
         super().__init__(env_config)
@@ -494,6 +513,19 @@ class MPCPolicy(Policy):
         self.n_keep = min(self.n_horizon, 2 * self.replan_steps)
         self.nu = 3 if not self.units else len(self.units)  # plan entries per interval
         self.STATE_DIM = C_PLAN + self.nu * self.n_keep
+        # the operations options: announced health flags (their column in the observation) and on/off firing rules
+        from geosk_env.engine import obs_extra_names
+
+        extra = obs_extra_names(c)
+        heads = [i for i, e in enumerate(extra) if e.startswith("thruster_ok_")]
+        self.health_col = OBS_DIM + heads[0] if heads else None
+        self.rules = c.firing if (self.units and c.firing is not None and c.firing.active) else None
+        self.ring_len = 0 if self.rules is None else max(1, self.rules.max_per_day)
+        if self.units:  # each thruster's health, then (with rules) its firing history and owed on-time
+            k = self.nu
+            self._c_fire = self.STATE_DIM + k
+            self._c_acc = self._c_fire + 3 * k + k * self.ring_len
+            self.STATE_DIM += k + (0 if self.rules is None else 4 * k + k * self.ring_len)
         w = c.window
         r0 = self.station_radius_m
         f_lon = cfg.target_fraction if cfg.lon_target_fraction is None else cfg.lon_target_fraction
@@ -519,6 +551,10 @@ class MPCPolicy(Policy):
                                      cfg.solver_refine_max_iter,
                                      thruster_dirs=np.array([u.unit for u in self.units]) if self.units else None)
         self.unit_thrust_n = np.array([u.thrust_n for u in self.units])
+        # eclipse_no_fire: the shadow ahead, from the station's path (within ~40 km of the satellite: < 15 s of
+        # contact time) and the Sun (ERFA), on a grid of ECLIPSE_GRID_S
+        self.no_fire = c.eclipse_no_fire if self.units else None
+        self._epoch = Epoch.from_utc_iso(str(c.epoch))
         self.plans: list[dict[str, Any]] = []
         self.solver_failures = 0
 
@@ -547,9 +583,35 @@ class MPCPolicy(Policy):
         lat = np.arctan2(d[:, 2], np.hypot(xr, d[:, 1]))
         return np.stack([d[:, 0], r0 * lon, r0 * lat], axis=1)
 
+    def firing_window(self, t_start_s: np.ndarray) -> np.ndarray:
+        """The fraction (M,) of each control interval from ``t_start_s`` (M,) in which a thruster can deliver:
+        pulse mode fires from the interval's start, so the lit time before the first moment without power; throttle
+        fires all through it, so the lit fraction."""
+        t_start_s = np.asarray(t_start_s, dtype=float)
+        m, g = t_start_s.size, int(round(self.dt_s / ECLIPSE_GRID_S))
+        t = (t_start_s[:, None] + np.linspace(0.0, self.dt_s, g + 1)[None, :]).reshape(-1)
+        r_sat = self.station_state(t)[:, :3]
+        # the Sun at the intervals' ends, linear between (it moves 0.02° in 30 min; ERFA costs 80 µs a point)
+        t_ends = np.concatenate([t_start_s, t_start_s[-1:] + self.dt_s])
+        u, d = sun_unit_eme2000(self._epoch, t_ends)
+        r_ends = u * d[:, None]
+        w = np.linspace(0.0, 1.0, g + 1)[None, :, None]
+        r_sun = ((1.0 - w) * r_ends[:-1, None, :] + w * r_ends[1:, None, :]).reshape(-1, 3)
+        lit = np.empty(t.size)
+        lit_fraction_nb(np.ascontiguousarray(r_sat), np.ascontiguousarray(r_sun), R_EARTH_EQUATORIAL_WGS84, R_SUN,
+                        lit)
+        ok = (lit > self.no_fire.min_power_fraction).reshape(m, g + 1)
+        if self.env_config.action_mode == "throttle":
+            return (ok[:, :-1] & ok[:, 1:]).mean(axis=1)
+        dark = ~ok
+        first = np.where(dark.any(axis=1), dark.argmax(axis=1), g + 1)  # the first grid point without power
+        return np.clip((first - 1) / g, 0.0, 1.0)  # up to the last lit point before it
+
     # -- planning ---------------------------------------------------------------------------------------------
-    def plan(self, obs_row: np.ndarray, t_s: float, mass_kg: float) -> dict[str, Any]:
-        """One planning at t: the Δv (N, 3) [m/s, station RSW] of the horizon, or None (solver failure)."""
+    def plan(self, obs_row: np.ndarray, t_s: float, mass_kg: float,
+             working: np.ndarray | None = None) -> dict[str, Any]:
+        """One planning at t: the Δv (N, 3) [m/s, station RSW] of the horizon (with thrusters: each thruster's
+        Δv (N, K), zero for those not ``working``), or None (solver failure)."""
         rec: dict[str, Any] = {"t_s": t_s}
         if t_s + self.n_horizon * self.dt_s > self.span_end_s:
             rec["status"] = "beyond_span"
@@ -558,6 +620,10 @@ class MPCPolicy(Policy):
         x, _ = self.state_eme2000(obs_row, t_s)
         free = self.free_errors(x, t_s, mass_kg)
         dv_max = (self.unit_thrust_n if self.units else self.thrust_n) / mass_kg * self.dt_s
+        if working is not None:
+            dv_max = dv_max * working
+        if self.units and self.no_fire is not None:  # the eclipses ahead: each interval's firing time
+            dv_max = np.outer(self.firing_window(t_s + self.dt_s * np.arange(self.n_horizon)), dv_max)
         dv, info = self.planner.solve(free[:, 1], free[:, 2], free[:, 0], dv_max)
         rec.update(info)
         rec["dv"] = dv
@@ -570,6 +636,7 @@ class MPCPolicy(Policy):
     def _act(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.units:
             return self._act_thrusters(obs, state)
+        obs = obs[:, :OBS_DIM]
         n = obs.shape[0]
         actions = np.zeros((n, 3))
         mass = self.mass_kg(obs)
@@ -615,38 +682,110 @@ class MPCPolicy(Policy):
         return actions, state
 
     def _act_thrusters(self, obs: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`_act` with body-fixed thrusters: the plan's Δv of each thruster over its full-thrust interval."""
+        """:meth:`_act` with body-fixed thrusters: the plan's Δv of each thruster over its full-thrust interval.
+
+        With announced failures a thruster flagged failed gets a zero bound, and a change of the flags re-plans at
+        once. With firing rules (pulse mode) the plan's on-times are rounded to firings the rules accept
+        (:meth:`_round_firings`)."""
         n, k = obs.shape[0], self.nu
         actions = np.zeros((n, k))
-        mass = self.mass_kg(obs)
+        obs19 = obs[:, :OBS_DIM]
+        mass = self.mass_kg(obs19)
         ns, nk = self.replan_steps, self.n_keep
+        c_ops = C_PLAN + k * nk  # the operations columns of the state (module docstring)
         for b in range(n):
             st = state[b]
             if st[C_INIT] == 0.0:
                 st[:] = 0.0
                 st[C_INIT] = 1.0
                 st[C_SINCE] = ns
+                st[c_ops:c_ops + k] = 1.0  # every thruster works
+                self._fresh_firing(st)
+            working = st[c_ops:c_ops + k]
+            if self.health_col is not None:
+                flags = (obs[b, self.health_col:self.health_col + k] > 0.5).astype(float)
+                if np.any(flags != working):
+                    working[:] = flags
+                    st[C_SINCE] = ns  # re-plan with the thrusters left
             t = st[C_K] * self.dt_s
             if st[C_SINCE] >= ns:
-                rec = self.plan(obs[b], t, float(mass[b]))
+                rec = self.plan(obs19[b], t, float(mass[b]), working > 0.5)
                 rec["row"] = b
                 w = rec.pop("dv")
                 if w is None:
                     self.solver_failures += 1
-                    rest = st[C_PLAN:].reshape(nk, k)
+                    rest = st[C_PLAN:c_ops].reshape(nk, k)
                     used = int(min(st[C_SINCE], nk))
                     keep = np.zeros((nk, k))
                     keep[:nk - used] = rest[used:]
-                    st[C_PLAN:] = keep.reshape(-1)
+                    st[C_PLAN:c_ops] = keep.reshape(-1)
                 else:
                     rec["dv_first"] = w[:ns].copy()
-                    st[C_PLAN:] = w[:nk].reshape(-1)
+                    st[C_PLAN:c_ops] = w[:nk].reshape(-1)
                 st[C_SINCE] = 0.0
+                if self.rules is not None:
+                    st[self._c_acc:self._c_acc + k] = 0.0  # the new plan starts from the state the firings left
                 self.plans.append(rec)
             j = int(st[C_SINCE])
             if j < nk:
                 full = self.unit_thrust_n / float(mass[b]) * self.dt_s  # Δv of a full-thrust interval
-                actions[b] = np.clip(st[C_PLAN + k * j:C_PLAN + k * j + k] / full, 0.0, 1.0)
+                if self.no_fire is not None and self.env_config.action_mode == "throttle":
+                    full = full * max(float(self.firing_window(np.array([t]))[0]), 1e-9)  # thrust only where lit
+                actions[b] = np.clip(st[C_PLAN + k * j:C_PLAN + k * j + k] / full, 0.0, 1.0) * working
+            if self.rules is not None:
+                actions[b] = self._round_firings(st, actions[b], t)
             st[C_SINCE] += 1.0
             st[C_K] += 1.0
         return actions, state
+
+    # -- on/off firing rules ------------------------------------------------------------------------------------
+    def _fresh_firing(self, st: np.ndarray) -> None:
+        if self.rules is None:
+            return
+        k, r = self.nu, self.ring_len
+        c = self._c_fire
+        st[c:c + k] = -1e30                      # the end of each thruster's last firing [s]
+        st[c + k:c + 2 * k] = 0.0                # it ran to its step's end
+        st[c + 2 * k:c + 2 * k + k * r] = -1e30  # the starts of its last max_per_day firings [s]
+        st[c + 2 * k + k * r:c + 3 * k + k * r] = 0.0  # the ring index
+        st[self._c_acc:self._c_acc + k] = 0.0
+
+    def _round_firings(self, st: np.ndarray, frac: np.ndarray, t_s: float) -> np.ndarray:
+        """On-time fractions (K,) the firing rules accept, from the plan's fractions ``frac`` (K,) at step time t.
+
+        The relaxation's rounding: each thruster accumulates its planned on-time; a new firing starts when the
+        accumulated time reaches half the minimum on-time (rounded up to the minimum) and the rules allow it, a
+        firing that ran to its step's end continues with whatever is owed, and the accumulator carries what was
+        not flown (or was flown in excess) until the next re-plan, which starts from the resulting state. The
+        rules are those of the env (:func:`geosk_env.ops.firing.firing_rules_nb`, run on a mirror of its
+        history), so every command is flown."""
+        k, r, dt = self.nu, self.ring_len, self.dt_s
+        f = self.env_config.firing
+        c, ca = self._c_fire, self._c_acc
+        acc = st[ca:ca + k]
+        acc += frac
+        last_end = st[c:c + k].reshape(1, k).copy()
+        to_end = st[c + k:c + 2 * k].reshape(1, k).copy()
+        starts = st[c + 2 * k:c + 2 * k + k * r].reshape(1, k, r).copy()
+        ring = st[c + 2 * k + k * r:c + 3 * k + k * r].reshape(1, k).astype(np.int64)
+        tau = np.zeros((1, k))
+        for i in range(k):
+            continuing = to_end[0, i] != 0.0 and abs(last_end[0, i] - t_s) <= 1e-6
+            owed = acc[i] * dt
+            if owed >= dt * (1.0 - 1e-4):  # a whole interval less the solver's residue: the whole step, so
+                owed = dt                   # that the next step continues the firing
+            if continuing:
+                tau[0, i] = min(max(owed, 0.0), dt)
+            elif owed >= 0.5 * f.min_on_s and owed > 0.0:
+                tau[0, i] = min(max(owed, f.min_on_s), dt)
+        t0 = np.array([t_s])
+        probe = (last_end.copy(), to_end.copy(), starts.copy(), ring.copy())
+        _, code = firing_rules_nb(tau, t0, dt, f.min_on_s, f.min_off_s, f.max_per_day, *probe)
+        tau[code != 0] = 0.0  # the rules would refuse it now: keep it owed
+        firing_rules_nb(tau, t0, dt, f.min_on_s, f.min_off_s, f.max_per_day, last_end, to_end, starts, ring)
+        st[c:c + k] = last_end[0]
+        st[c + k:c + 2 * k] = to_end[0]
+        st[c + 2 * k:c + 2 * k + k * r] = starts.reshape(-1)
+        st[c + 2 * k + k * r:c + 3 * k + k * r] = ring[0]
+        acc -= tau[0] / dt
+        return tau[0] / dt
