@@ -24,6 +24,31 @@ test:
     other suite.
   scenarios: [test-143e-2027, test-143e-2034, test-75e-2029, test-13e-2031-eutelsat, test-105w-2028-spt100,
               test-30w-2032-spt100]
+# The operations track (docs/operations.md): GeoSK-Ops-v0's fixed on/off thrusters, firing rules, eclipses, execution
+# errors and model uncertainty, with failures and navigation outages per scenario. The same protocol and held-out
+# rule as above, among these three suites.
+#
+#   python evaluate.py --suite ops-test          # its default policies: `policies` (the baselines that fly thrusters)
+ops-train:
+  description: >-
+    GeoSK-Ops-v0 on the train scenario (Next-ETS at 143°E, start epochs over the year from 2024-03-21), with and
+    without a thruster failing at a drawn time.
+  scenarios: [ops-train-143e-2024, ops-train-143e-2024-failure]
+  policies: [mpc]
+ops-validation:
+  description: >-
+    Selection: 143°E from 2025-04-01 with sparse GPS fixes and an outage; Eutelsat 115 West B at 115°W, 2026,
+    a thruster failing on day 120.
+  scenarios: [ops-val-143e-2025, ops-val-115w-2026-eutelsat-failure]
+  policies: [mpc]
+ops-test:
+  description: >-
+    Held out, run for a release: six one-year scenarios in 2027-2034 at the GeoSK-v0 test suite's stations and
+    spacecraft, two with a thruster failing (a given one on a given day, and a drawn one at a drawn time), two
+    with twice GeoSK-Ops-v0's model uncertainty, two with sparse GPS fixes (one with two outages).
+  scenarios: [ops-test-143e-2027, ops-test-75e-2029-outages, ops-test-13e-2031-eutelsat-failure,
+              ops-test-105w-2028-spt100-failure, ops-test-30w-2032-spt100-uncertain, ops-test-143e-2034-uncertain]
+  policies: [mpc]
 # Left out of a suite run's default policy set (`--policy` still runs them), with the reason, chosen on the train
 # scenario (the default one-year evaluation, docs/reports/year). Not a suite.
 left_out_by_default:

@@ -128,6 +128,18 @@ def default_suite_policies() -> list[str]:
     return [p for p in default_policies() if p not in skip]
 
 
+def _suite_policies(suite: str | None) -> list[str]:
+    """A suite's own default policy set (``policies:`` in its entry: the operations track's), else []."""
+    if not suite:
+        return []
+    from .suites import load_suite
+
+    try:
+        return list(load_suite(suite).policies)
+    except ValueError:
+        return []  # the run names the bad suite
+
+
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
@@ -184,7 +196,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         if not a.policy_given:  # three baselines and the released agents
             a.policy = ",".join(["tpm-case2", "lqr", "tpm-case2+nav"] + released_agents())
     if a.policy is None:
-        a.policy = ",".join(default_suite_policies() if (a.suite or a.scenario) else default_policies())
+        own = _suite_policies(a.suite)
+        a.policy = ",".join(own or (default_suite_policies() if (a.suite or a.scenario) else default_policies()))
     a.policies = [s.strip() for s in a.policy.split(",") if s.strip()]
     if not a.policies:
         p.error("--policy is empty")
@@ -217,7 +230,7 @@ def suite_main(a: argparse.Namespace, argv: list[str] | None) -> int:
         cmd = "python evaluate.py " + " ".join(shlex.quote(x) for x in args)
         return run_suite(suite, a.policies, a.seeds, a.out, workers=a.workers, traces=not a.no_traces,
                          report=not a.no_report, quiet=a.quiet, command=cmd, days=days,
-                         left_out=None if a.policy_given or a.smoke else left_out_by_default(),
+                         left_out=None if a.policy_given or a.smoke or suite.policies else left_out_by_default(),
                          backend=a.backend, address=a.address)
     except (ValueError, FileNotFoundError) as e:
         return _err(str(e))

@@ -198,9 +198,11 @@ def write_suite_page(folder: str | Path, scenarios: bool = True, plot: bool = Tr
                "violations": e["violations"]["total"]}
               for e in board["suite_board"] if e.get("n_runs") and e.get("dv_over_ideal") and e.get("complete")]
     hw = 0.1
-    cfgs = [w for w in (json.loads((folder / s["name"] / "metrics.json").read_text())["scenario"].get("config", {})
-                        .get("window") for s in board["scenarios"]
-                        if (folder / s["name"] / "metrics.json").exists() and s["name"] not in board["partial"]) if w]
+    flown = [json.loads((folder / s["name"] / "metrics.json").read_text())["scenario"].get("config", {})
+             for s in board["scenarios"]
+             if (folder / s["name"] / "metrics.json").exists() and s["name"] not in board["partial"]]
+    cfgs = [w for w in (c.get("window") for c in flown) if w]
+    ops = any(c.get("thrusters") is not None for c in flown)  # the operations track (docs/operations.md)
     if cfgs:
         hw = min(min(float(w["lon_halfwidth_deg"]), float(w["lat_halfwidth_deg"])) for w in cfgs)
     figs = []
@@ -212,7 +214,7 @@ def write_suite_page(folder: str | Path, scenarios: bool = True, plot: bool = Tr
     if plot and board["suite_board"]:
         leaderboard_figure(board, folder / "leaderboard.png", styles=styles)
         figs.append("leaderboard.png")
-    title = f"GeoSK-v0 benchmark: suite {board['suite']}"
+    title = f"{'GeoSK operations track' if ops else 'GeoSK-v0 benchmark'}: suite {board['suite']}"
     label = board.get("label", "")
     n = len(board["scenarios"]) - len(board["partial"])
     lead = lead_sentence(board["suite_board"], over=f" over the {n} scenario{'s' if n != 1 else ''}")

@@ -93,6 +93,7 @@ class Suite:
     description: str
     scenarios: tuple[Scenario, ...]
     source: str = SUITES_FILE
+    policies: tuple[str, ...] = ()  # the suite's default policy set (empty: evaluate.py's)
 
     @property
     def shipped(self) -> bool:
@@ -186,8 +187,13 @@ def suite_names() -> list[str]:
 
 
 def _suite_from_entry(name: str, entry: Any, where: str, source: str, relative_to: Path | None) -> Suite:
-    if not isinstance(entry, Mapping) or set(entry) - {"description", "scenarios"} or "scenarios" not in entry:
-        raise ValueError(f"{where} must be a mapping with keys 'scenarios' (a list of names) and 'description'")
+    if not isinstance(entry, Mapping) or set(entry) - {"description", "scenarios", "policies"} \
+            or "scenarios" not in entry:
+        raise ValueError(f"{where} must be a mapping with keys 'scenarios' (a list of names), 'description' and "
+                         "optionally 'policies' (its default policy set)")
+    pol = entry.get("policies", [])
+    if not isinstance(pol, list) or not all(isinstance(n, str) and n for n in pol):
+        raise ValueError(f"{where}: 'policies' must be a list of policy names, got {pol!r}")
     names = entry["scenarios"]
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
         raise ValueError(f"{where}: 'scenarios' must be a non-empty list of scenario names, got {names!r}")
@@ -201,7 +207,7 @@ def _suite_from_entry(name: str, entry: Any, where: str, source: str, relative_t
     dup = sorted({s.name for s in scen if [x.name for x in scen].count(s.name) > 1})
     if dup:
         raise ValueError(f"{where}: two scenarios share the name(s) {dup} (the output folders would collide)")
-    return Suite(name, " ".join(str(entry.get("description", "")).split()), scen, source)
+    return Suite(name, " ".join(str(entry.get("description", "")).split()), scen, source, tuple(pol))
 
 
 def load_suite(ref: str | Path) -> Suite:

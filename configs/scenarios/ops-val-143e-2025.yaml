@@ -1,0 +1,13 @@
+# Suite `ops-validation`: GeoSK-Ops-v0 at 143°E from 2025-04-01 (the training runs' held-out epochs), with a GPS
+# fix every 2nd step and a 2-day navigation outage.
+station_lon_deg: 143.0
+epoch: "2025-04-01T00:00:00Z"
+episode_days: 365.0
+spacecraft: next-ets
+thrusters: {layout: anti-nadir-4, cant_deg: 45.0, slew_deg: 10.0}
+action_mode: pulse
+firing: {min_on_s: 600.0, min_off_s: 1800.0, max_per_day: 4}
+eclipse_no_fire: {min_power_fraction: 0.5}
+execution_errors: {magnitude_sigma: 0.02, pointing_sigma_deg: 0.5}
+model_uncertainty: {thrust_scale: [0.95, 1.05], srp_scale: [0.9, 1.1]}
+navigation: {fix_every: 2, outages: [[200.0, 202.0]]}
