@@ -92,7 +92,7 @@ def test_shipped_suites_and_scenarios():
     assert set(load_suites()) == set(names)
     lo = left_out_by_default()
     assert "tpm-case2" in lo and all("\n" not in v and "  " not in v for v in lo.values())
-    with pytest.raises(ValueError, match=r"^unknown scenario 'nope'; valid: test-105w-2028-spt100, .* \(or a scenario "
+    with pytest.raises(ValueError, match=r"^unknown scenario 'nope'; valid: ops-test-105w-2028-spt100-failure, .* \(or a scenario "
                                          r"file, path/to/scenario.yaml\)$"):
         load_scenario("nope")
     with pytest.raises(ValueError, match=r"^unknown scenario 'Train-143e-2024'"):
@@ -154,7 +154,9 @@ def test_user_files(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("entry, msg", [
-    ("[a]", r"suite 's' must be a mapping with keys 'scenarios' \(a list of names\) and 'description'$"),
+    ("[a]", r"suite 's' must be a mapping with keys 'scenarios' \(a list of names\), 'description' and optionally "
+            r"'policies' \(its default policy set\)$"),
+    ("{scenarios: [mine.yaml], policies: mpc}", r"suite 's': 'policies' must be a list of policy names, got 'mpc'$"),
     ("{description: d}", r"must be a mapping with keys 'scenarios'"),
     ("{scenarios: [mine.yaml], extra: 1}", r"must be a mapping with keys 'scenarios'"),
     ("{scenarios: []}", r"suite 's': 'scenarios' must be a non-empty list of scenario names, got \[\]$"),
@@ -181,7 +183,7 @@ def test_named_scenarios(tmp_path):
     assert s.names == ["train-143e-2024", "val-143e-2025"]
     with pytest.raises(ValueError, match=r"^scenario\(s\) given twice: \['val-143e-2025'\]$"):
         named_scenarios(["val-143e-2025", "val-143e-2025"])
-    with pytest.raises(ValueError, match=r"^no scenario given; valid: test-105w-2028-spt100, "):
+    with pytest.raises(ValueError, match=r"^no scenario given; valid: ops-test-105w-2028-spt100-failure, .*, test-105w-2028-spt100, "):
         named_scenarios([])
     (tmp_path / "a").mkdir()
     _write(tmp_path / "a" / "train-143e-2024.yaml", "episode_days: 2\n")

@@ -106,7 +106,7 @@ def test_every_policy_flies_the_scenario_or_is_refused_with_the_reason():
 
 # -- bad input ------------------------------------------------------------------------------------------------------
 def test_unknown_suite_and_scenario_name_the_valid_ones(capsys, tmp_path):
-    with pytest.raises(ValueError, match="unknown suite 'nope'; valid: train, validation, test \\(or a suite file"):
+    with pytest.raises(ValueError, match="unknown suite 'nope'; valid: train, validation, test, ops-train, ops-validation, ops-test \\(or a suite file"):
         load_suite("nope")
     with pytest.raises(ValueError, match=r"unknown scenario 'nope'; valid: .*test-143e-2027"):
         load_scenario("nope")
