@@ -157,3 +157,20 @@ def test_validation_report_applies_the_release_rule_to_the_shipped_recipe():
         assert "the released network is the rule's pick" in readme
     else:
         assert f"released PPO (seed {released}) is not the rule's pick" in readme
+
+
+@pytest.mark.parametrize("suite_name", ["ops-validation", "ops-test"])
+def test_ops_reports_are_their_commands_on_todays_files(suite_name):
+    """docs/reports/ops-validation and docs/reports/ops-test = `python evaluate.py --suite NAME --out
+    docs/reports/NAME`: the suite's own default policy set (the MPC) on every scenario at full length, seeds 0-2,
+    scored against the operations track's limit."""
+    folder = ROOT / "docs" / "reports" / suite_name
+    rec = _json(folder / "suite.json")
+    suite = load_suite(suite_name)
+    assert rec["suite"] == suite_name and rec["days"] is None and rec["seeds"] == [0, 1, 2]
+    assert rec["done"] == suite.names and rec["policies"] == list(suite.policies)
+    for scn in suite.scenarios:
+        doc = check_evaluation_folder(folder / scn.name, scn.evaluation_config(), scn.days, list(suite.policies))
+        assert doc["ideal_dv"]["physical_limit"]["track"] == "ops"
+    assert _json(folder / "leaderboard.json") == _roundtrip(build_leaderboard(folder))
+    assert (folder / "report.md").read_text().startswith(f"# GeoSK operations track: suite {suite_name}")

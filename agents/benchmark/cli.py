@@ -136,7 +136,7 @@ def _suite_policies(suite: str | None) -> list[str]:
 
     try:
         return list(load_suite(suite).policies)
-    except ValueError:
+    except (ValueError, OSError):
         return []  # the run names the bad suite
 
 
