@@ -16,11 +16,11 @@ from agents.policies.relmotion import OMEGA_STATION, bias_observer, cw_matrices,
 from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.constants import R_EARTH_EQUATORIAL_WGS84, R_SUN
 from geosk_env.dynamics.forces import lighting_ratio_conical_nb
-from geosk_env.dynamics.ideal_dv import scenario_yardstick, sun_unit_eme2000
+from geosk_env.dynamics.ideal_dv import sun_unit_eme2000
 from geosk_env.dynamics.timescales import Epoch
 from geosk_env.env import GeoSKEnv
 from geosk_env.observe import VEL_SCALE_MPS as VEL
-from geosk_env.ops.limit import ops_physical_limit
+from geosk_env.ops.limit import ops_physical_limit, track_yardstick
 from geosk_env.ops.preset import GEOSK_OPS_V0
 
 DAY = 86400.0
@@ -154,11 +154,11 @@ def test_the_mpc_plans_no_firing_in_the_shadow_it_predicts():
 # -- the yardstick, the refusals, the suites ------------------------------------------------------------------
 def test_a_thrusters_scenario_is_scored_against_the_tracks_limit():
     cfg = GeoSKConfig(episode_days=30.0).with_overrides(thrusters={})
-    rec = scenario_yardstick(cfg, 30.0)
+    rec = track_yardstick(cfg, 30.0)
     lim = ops_physical_limit(cfg, 30.0, 0.05)
     assert rec["physical_limit"]["track"] == "ops"
     assert rec["physical_limit"]["total_mps_per_year"] == pytest.approx(lim.limit_mps_per_year, rel=1e-12)
-    assert "track" not in scenario_yardstick(GeoSKConfig(episode_days=30.0), 30.0)["physical_limit"]
+    assert "track" not in track_yardstick(GeoSKConfig(episode_days=30.0), 30.0)["physical_limit"]
 
 
 def test_a_thrusters_scenario_refuses_vector_policies_and_a_mode_change_under_firing_rules():

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from geosk_env.config import GeoSKConfig
-from geosk_env.dynamics.ideal_dv import scenario_yardstick
+from geosk_env.ops.limit import track_yardstick
 
 from .episodes import evaluation_config
 from .jobs import check_seeds, check_unique, run_job, trace_file_name
@@ -56,14 +56,14 @@ def write_evaluation(folder: Path, scenario: GeoSKConfig, days: float, seeds: Se
                      policy_order: Sequence[str] | None = None, label: str | None = None) -> dict[str, Any]:
     """Write one evaluation folder's ``metrics.json`` (the scenario flown, the yardstick, the runs, the summary) and,
     with ``report``, its report; returns the document. ``ideal_dv``: the scenario's yardstick if already computed
-    (:func:`geosk_env.dynamics.ideal_dv.scenario_yardstick` of ``scenario`` and ``days``); ``title``,
+    (:func:`geosk_env.ops.limit.track_yardstick` of ``scenario`` and ``days``); ``title``,
     ``policy_order``: the report's; ``label``: the suite's (default: a single scenario's,
     :func:`agents.benchmark.protocol.scenario_label`)."""
     doc = {
         "scenario": {"epoch": scenario.epoch, "days": days, "seeds": list(seeds), "policies": list(policies),
                      "command": command, "config": scenario.to_dict(),
                      "label": scenario_label(days, seeds) if label is None else label},
-        "ideal_dv": scenario_yardstick(scenario, days) if ideal_dv is None else ideal_dv,
+        "ideal_dv": track_yardstick(scenario, days) if ideal_dv is None else ideal_dv,
         "runs": rows,
         "summary": summarize(rows),
         "wall_s": wall_s,
@@ -230,7 +230,7 @@ def _run_suite_claimed(suite: Suite, plan: list, refs: list[PolicyRef], seeds: S
                 if traces:
                     trace_dirs[scn.name] = stages[scn.name].path / "traces"
                     trace_dirs[scn.name].mkdir()
-                tasks.append(((scn.name, "ideal", 0), scenario_yardstick, (cfg, length(scn))))
+                tasks.append(((scn.name, "ideal", 0), track_yardstick, (cfg, length(scn))))
             for scn, cfg, fit in plan:  # scenario by scenario (so they finish in turn), the longest episodes first
                 by_cost = sorted(fit, key=lambda r: -JOB_COST_S.get(r.name, DEFAULT_JOB_COST_S))
                 td = None if trace_dirs.get(scn.name) is None else str(trace_dirs[scn.name])
@@ -395,7 +395,7 @@ def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
                "ideal_dv": docs[0].get("ideal_dv"), "runs": rows, "summary": summarize(rows),
                "merged_from": [str(f) for f in folders]}
         if doc["ideal_dv"] is None:
-            doc["ideal_dv"] = scenario_yardstick(GeoSKConfig.from_dict(ref["config"]), float(ref["days"]))
+            doc["ideal_dv"] = track_yardstick(GeoSKConfig.from_dict(ref["config"]), float(ref["days"]))
         (stage.path / "metrics.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
         write_report(stage.path, plots=(stage.path / "traces").is_dir(), title=ref.get("title", "GeoSK-v0 evaluation"))
         stage.commit()

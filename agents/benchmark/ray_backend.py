@@ -2,7 +2,7 @@
 
 The contract is that of the local process pool in :mod:`agents.benchmark.runner`: the same tasks ``(key, function,
 args)`` — one episode is :func:`agents.benchmark.jobs.run_job` on the same scenario and env seed, a scenario's
-yardstick :func:`geosk_env.dynamics.ideal_dv.scenario_yardstick` — so the same rows; only where they run differs.
+yardstick :func:`geosk_env.ops.limit.track_yardstick` — so the same rows; only where they run differs.
 Each task reserves one CPU and runs single-threaded (``OMP_NUM_THREADS=1``, as the pool's worker initializer: the env
 is sequential and several multi-threaded torch processes oversubscribe the cores).
 

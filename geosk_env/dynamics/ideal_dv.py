@@ -486,11 +486,14 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
     )
 
 
-def scenario_yardstick(config, days: float, error_target_deg: float | None = None) -> dict:
+def scenario_yardstick(config, days: float, error_target_deg: float | None = None, limit=None,
+                       track: str | None = None) -> dict:
     """The record every evaluation stores as ``ideal_dv``: :func:`ideal_delta_v` (the old ideal, its keys unchanged)
-    plus ``physical_limit`` (:func:`physical_limit`: every term, ``total_mps_per_year`` = the steady-state limit,
-    ``episode_bound_mps_per_year`` = the least this episode allows; on a scenario with ``thrusters`` the
-    operations track's :func:`geosk_env.ops.limit.ops_physical_limit`, marked ``track: ops``).
+    plus ``physical_limit`` (:func:`physical_limit`, or ``limit`` with its signature: every term,
+    ``total_mps_per_year`` = the steady-state limit, ``episode_bound_mps_per_year`` = the least this episode allows;
+    ``track``, when given, names the limit's track). The evaluations call
+    :func:`geosk_env.ops.limit.track_yardstick`, which picks the operations track's limit for a scenario with
+    thrusters.
 
     ``error_target_deg`` defaults to half the smaller window half-width (±0.05° in the default ±0.1° window: the
     error bound the benchmark's targets are stated at).
@@ -499,14 +502,9 @@ def scenario_yardstick(config, days: float, error_target_deg: float | None = Non
         w = config.window
         error_target_deg = 0.5 * min(w.lon_halfwidth_deg, w.lat_halfwidth_deg)
     record = ideal_delta_v(config, days).to_dict()
-    if getattr(config, "thrusters", None) is not None:  # the operations track: the limit flown with its thrusters
-        from ..ops.limit import ops_physical_limit
-
-        lim = ops_physical_limit(config, days, error_target_deg)
-    else:
-        lim = physical_limit(config, days, error_target_deg)
+    lim = (physical_limit if limit is None else limit)(config, days, error_target_deg)
     record["physical_limit"] = {**lim.to_dict(), "total_mps_per_year": lim.limit_mps_per_year,
                                 "episode_bound_mps_per_year": lim.per_year(lim.episode_bound_mps)}
-    if getattr(config, "thrusters", None) is not None:
-        record["physical_limit"]["track"] = "ops"
+    if track is not None:
+        record["physical_limit"]["track"] = track
     return record

@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from ..dynamics.constants import R_EARTH_EGM96, R_SUN, SECONDS_PER_DAY
-from ..dynamics.ideal_dv import PhysicalLimit, physical_limit, sinc_half, sun_unit_eme2000
+from ..dynamics.ideal_dv import PhysicalLimit, physical_limit, scenario_yardstick, sinc_half, sun_unit_eme2000
 from ..dynamics.timescales import Epoch
 from .thrusters import Thruster
 
@@ -127,3 +127,12 @@ def ops_physical_limit(config, days: float | None = None, error_target_deg: floa
         eff = eclipse_arc_efficiency(config, span, r_m)
     return physical_limit(config, span, error_target_deg, step_s, drift, burn_cost=thruster_burn_cost(units),
                           arc_thrust_n=arc_thrust, arc_efficiency=eff)
+
+
+def track_yardstick(config, days: float, error_target_deg: float | None = None) -> dict:
+    """The ``ideal_dv`` record of an evaluation (:func:`geosk_env.dynamics.ideal_dv.scenario_yardstick`): on a
+    scenario with ``thrusters`` its physical limit is :func:`ops_physical_limit` (marked ``track: ops``), else
+    GeoSK-v0's."""
+    if getattr(config, "thrusters", None) is None:
+        return scenario_yardstick(config, days, error_target_deg)
+    return scenario_yardstick(config, days, error_target_deg, limit=ops_physical_limit, track="ops")
