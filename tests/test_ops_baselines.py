@@ -12,7 +12,12 @@ import scipy.linalg as sla
 from agents.benchmark.registry import resolve_policy, with_policy_env
 from agents.benchmark.suites import held_out_from, load_suite
 from agents.policies.nav import NavFilter
-from agents.policies.relmotion import OMEGA_STATION, bias_observer, cw_matrices, discretize_zoh
+from agents.policies.relmotion import (
+    OMEGA_STATION,
+    bias_observer,
+    cw_matrices,
+    discretize_zoh,
+)
 from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.constants import R_EARTH_EQUATORIAL_WGS84, R_SUN
 from geosk_env.dynamics.forces import lighting_ratio_conical_nb
@@ -100,7 +105,7 @@ def test_a_coasting_row_ignores_the_held_fix():
 def test_the_mpc_commands_only_firings_the_rules_accept_and_holds_the_window():
     cfg = GeoSKConfig(episode_days=6.0, terminate_on_exit=False).with_overrides(
         thrusters={}, action_mode="pulse", firing={"min_on_s": 600.0, "min_off_s": 1800.0, "max_per_day": 4})
-    r, infos, actions = _fly(cfg)
+    r, infos, _ = _fly(cfg)
     assert r.env_config.action_mode == "pulse"
     refused = np.array([i["firing_refused"] for i in infos])
     on = np.array([i["thruster_on_time_s"] for i in infos])
@@ -119,7 +124,7 @@ def test_the_mpc_commands_only_firings_the_rules_accept_and_holds_the_window():
 def test_an_announced_failure_is_never_commanded_after_its_flag_and_the_window_holds():
     cfg = GeoSKConfig(episode_days=5.0, terminate_on_exit=False).with_overrides(
         thrusters={}, action_mode="pulse", failures={"thruster": "SE", "at_day": 1.0})
-    r, infos, actions = _fly(cfg)
+    _, infos, actions = _fly(cfg)
     ok = np.array([i["thruster_ok"] for i in infos])
     dead = int(np.argmin(ok[-1]))
     first_flag = int(np.argmin(ok[:, dead]))  # the step whose info first says it fails in the next

@@ -17,17 +17,17 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from agents.benchmark.registry import resolve_policy  # noqa: E402
-from agents.policies.mpc import lit_fraction_nb  # noqa: E402
-from geosk_env.dynamics.constants import R_EARTH_EQUATORIAL_WGS84, R_SUN  # noqa: E402
-from geosk_env.config import GeoSKConfig  # noqa: E402
-from geosk_env.dynamics.ideal_dv import sun_unit_eme2000  # noqa: E402
-from geosk_env.dynamics.timescales import Epoch  # noqa: E402
-from geosk_env.env import GeoSKEnv  # noqa: E402
-from geosk_env.ops.preset import GEOSK_OPS_V0  # noqa: E402
+from agents.benchmark.registry import resolve_policy
+from agents.policies.mpc import lit_fraction_nb
+from geosk_env.config import GeoSKConfig
+from geosk_env.dynamics.constants import R_EARTH_EQUATORIAL_WGS84, R_SUN
+from geosk_env.dynamics.ideal_dv import sun_unit_eme2000
+from geosk_env.dynamics.timescales import Epoch
+from geosk_env.env import GeoSKEnv
+from geosk_env.ops.preset import GEOSK_OPS_V0
 
 OMEGA_EARTH = 7.2921150e-5  # rad/s: the station's angle moves at the Earth's rate (the Sun's ~1°/day aside)
 

@@ -12,16 +12,16 @@ the second row over the first.
 """
 from __future__ import annotations
 
-import time
+import sys
+from pathlib import Path
 
-import numpy as np
-
-from agents.benchmark.registry import resolve_policy
 from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.ideal_dv import natural_drift
-from geosk_env.env import GeoSKEnv
 from geosk_env.ops.limit import ops_physical_limit
 from geosk_env.ops.preset import GEOSK_OPS_V0
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ops_year import fly_year
 
 DAYS = 365.25
 STEPS = (("thrusters, pulse, no rules (the relaxation)", ("thrusters", "action_mode")),
@@ -29,23 +29,6 @@ STEPS = (("thrusters, pulse, no rules (the relaxation)", ("thrusters", "action_m
          ("+ eclipse_no_fire", ("eclipse_no_fire",)),
          ("+ execution errors", ("execution_errors",)),
          ("+ model uncertainty = GeoSK-Ops-v0", ("model_uncertainty",)))
-
-
-def fly(cfg: GeoSKConfig) -> tuple[float, float, float, int, int, float]:
-    r = resolve_policy("mpc", cfg)
-    env = GeoSKEnv(r.env_config)
-    obs, info = env.reset(seed=0)
-    r.policy.reset()
-    lon = lat = 0.0
-    viol = refused = 0
-    t0 = time.perf_counter()
-    for _ in range(env.engine.max_steps):
-        a, _ = r.policy.predict(obs)
-        obs, _, _, _, info = env.step(a)
-        lon, lat = max(lon, abs(info["lon_err_deg"])), max(lat, abs(info["lat_err_deg"]))
-        viol += bool(info["outside_window"])
-        refused += int(np.count_nonzero(info["firing_refused"]))
-    return info["dv_total_mps"] * 365.25 / DAYS, lon, lat, viol, refused, time.perf_counter() - t0
 
 
 def main() -> None:
@@ -58,7 +41,7 @@ def main() -> None:
     prev = None
     for label, keys in STEPS:
         kw.update({k: GEOSK_OPS_V0[k] for k in keys})
-        dv, lon, lat, viol, refused, wall = fly(base.with_overrides(**kw))
+        dv, lon, lat, viol, refused, wall = fly_year("mpc", base.with_overrides(**kw))
         step = "" if prev is None else f", {dv / prev:.3f}x the row above"
         print(f"{label:42s} {dv:7.2f} m/s/yr = {dv / lim:.3f}x the limit{step}; max|lon| {lon:.4f}°, max|lat| "
               f"{lat:.4f}°, {viol} violations, {refused} refused firings ({wall:.0f} s)")

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from agents.benchmark.registry import resolve_policy
 from geosk_env.config import GeoSKConfig
 from geosk_env.dynamics.ideal_dv import natural_drift, physical_limit
@@ -21,22 +23,28 @@ from geosk_env.ops.limit import ops_physical_limit
 DAYS = 365.25
 
 
-def fly(name: str, cfg: GeoSKConfig) -> str:
+def fly_year(name: str, cfg: GeoSKConfig, seed: int = 0) -> tuple[float, float, float, int, int, float]:
+    """One episode of the policy ``name`` on ``cfg``: (ΔV per year [m/s/yr], max |lon| and |lat| error [°], steps
+    outside the window, refused firings, wall time [s])."""
     r = resolve_policy(name, cfg)
     env = GeoSKEnv(r.env_config)
-    obs, info = env.reset(seed=0)
+    obs, info = env.reset(seed=seed)
     r.policy.reset()
     lon = lat = 0.0
-    viol = 0
+    viol = refused = 0
     t0 = time.perf_counter()
     for _ in range(env.engine.max_steps):
         a, _ = r.policy.predict(obs)
         obs, _, _, _, info = env.step(a)
         lon, lat = max(lon, abs(info["lon_err_deg"])), max(lat, abs(info["lat_err_deg"]))
         viol += bool(info["outside_window"])
-    dv = info["dv_total_mps"] * 365.25 / DAYS
-    return (f"{dv:7.2f} m/s/yr  max|lon| {lon:.4f}°  max|lat| {lat:.4f}°  {viol} violations  "
-            f"({time.perf_counter() - t0:.0f} s)")
+        refused += int(np.count_nonzero(info.get("firing_refused", 0)))
+    return info["dv_total_mps"] * 365.25 / cfg.episode_days, lon, lat, viol, refused, time.perf_counter() - t0
+
+
+def fly(name: str, cfg: GeoSKConfig) -> str:
+    dv, lon, lat, viol, _, wall = fly_year(name, cfg)
+    return f"{dv:7.2f} m/s/yr  max|lon| {lon:.4f}°  max|lat| {lat:.4f}°  {viol} violations  ({wall:.0f} s)"
 
 
 def main() -> None:
