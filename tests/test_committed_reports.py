@@ -79,23 +79,28 @@ def test_year_report_is_the_default_command_on_todays_files():
     check_evaluation_folder(YEAR, evaluation_config(GeoSKConfig(), 365.0), 365.0, default_policies())
 
 
-RECIPE = "ppo-recipe"
+RECIPES = ("ppo-recipe", "sac-recipe")  # the shipped recipes, in the order the committed reports were merged
+ALGO = {"ppo-recipe": "PPO", "sac-recipe": "SAC"}
 
 
-def _with_members(policies: list[str], recipe: str) -> list[str]:
-    return policies + [m["policy"] for m in _shipped_recipe(recipe)["members"] if m["policy"] not in policies]
+def _with_members(policies: list[str], *recipes: str) -> list[str]:
+    out = list(policies)
+    for recipe in recipes:
+        out += [m["policy"] for m in _shipped_recipe(recipe)["members"] if m["policy"] not in out]
+    return out
 
 
 def test_test_suite_report_is_the_release_command_on_todays_files():
-    """docs/reports/test = `python evaluate.py --suite test --recipe ppo-recipe --out docs/reports/test`: every test
-    scenario at full length, seeds 0-2, the suite's default policy set and the recipe's members, the recipe as
-    today's files give it (each member's config and weights), and a leaderboard that is the one its runs give."""
+    """docs/reports/test = `python evaluate.py --suite test --recipe ppo-recipe --recipe sac-recipe --out
+    docs/reports/test`: every test scenario at full length, seeds 0-2, the suite's default policy set and the
+    recipes' members, the recipes as today's files give them (each member's config and weights), and a leaderboard
+    that is the one its runs give."""
     rec = _json(TEST / "suite.json")
     suite = load_suite("test")
     assert rec["suite"] == "test" and rec["days"] is None and rec["seeds"] == [0, 1, 2]
     assert [s["name"] for s in rec["scenarios"]] == suite.names and rec["done"] == suite.names
-    assert rec["policies"] == _with_members(default_suite_policies(), RECIPE)
-    assert rec["recipes"] == {RECIPE: _shipped_recipe(RECIPE)}
+    assert rec["policies"] == _with_members(default_suite_policies(), *RECIPES)
+    assert rec["recipes"] == {r: _shipped_recipe(r) for r in RECIPES}
     assert all(not why for why in rec["not_run"].values()), rec["not_run"]
     for scn in suite.scenarios:
         check_evaluation_folder(TEST / scn.name, scn.evaluation_config(), scn.days, rec["policies"])
@@ -132,31 +137,32 @@ def test_mpc_lat022_test_report_is_its_command_on_todays_files():
 VALIDATION = ROOT / "docs" / "reports" / "validation"
 
 
-def test_validation_report_applies_the_release_rule_to_the_shipped_recipe():
+def test_validation_report_applies_the_release_rule_to_the_shipped_recipes():
     """docs/reports/validation = `python evaluate.py --suite validation --policy mpc,tpm-case2b+nav --recipe
-    ppo-recipe --out docs/reports/validation`: the recipe's members on the validation suite, where the release rule
-    picks the released network (agents/benchmark/recipe_record.py, RELEASE_RULE)."""
+    ppo-recipe --recipe sac-recipe --out docs/reports/validation`: the recipes' members on the validation suite,
+    where the release rule picks each recipe's released network (agents/benchmark/recipe_record.py, RELEASE_RULE)."""
     rec = _json(VALIDATION / "suite.json")
     suite = load_suite("validation")
     assert rec["suite"] == "validation" and rec["days"] is None and rec["seeds"] == [0, 1, 2]
-    assert rec["done"] == suite.names and rec["recipes"] == {RECIPE: _shipped_recipe(RECIPE)}
-    assert rec["policies"] == _with_members(["mpc", "tpm-case2b+nav"], RECIPE)
+    assert rec["done"] == suite.names and rec["recipes"] == {r: _shipped_recipe(r) for r in RECIPES}
+    assert rec["policies"] == _with_members(["mpc", "tpm-case2b+nav"], *RECIPES)
     for scn in suite.scenarios:
         check_evaluation_folder(VALIDATION / scn.name, scn.evaluation_config(), scn.days, rec["policies"])
     board = _json(VALIDATION / "leaderboard.json")
     assert board == _roundtrip(build_leaderboard(VALIDATION))
-    pick = release_choice(board, RECIPE)
-    entry = next(e for e in _json(VALIDATION / "recipes.json")["recipes"] if e["name"] == RECIPE)
-    assert entry["release_rule_pick"] == pick and pick in (VALIDATION / "recipes.md").read_text()
-    # the README says which seed the rule picks and whether that is the released network
-    seed = next(m["seed"] for m in rec["recipes"][RECIPE]["members"] if m["policy"] == pick)
-    released = next(m["seed"] for m in rec["recipes"][RECIPE]["members"] if m["released"])
     readme = (ROOT / "README.md").read_text()
-    assert f"release rule picks seed {seed}" in readme
-    if pick == rec["recipes"][RECIPE]["released"]:
-        assert "the released network is the rule's pick" in readme
-    else:
-        assert f"released PPO (seed {released}) is not the rule's pick" in readme
+    for recipe in RECIPES:
+        pick = release_choice(board, recipe)
+        entry = next(e for e in _json(VALIDATION / "recipes.json")["recipes"] if e["name"] == recipe)
+        assert entry["release_rule_pick"] == pick and pick in (VALIDATION / "recipes.md").read_text()
+        # the README says which seed the rule picks and whether that is the released network
+        seed = next(m["seed"] for m in rec["recipes"][recipe]["members"] if m["policy"] == pick)
+        released = next(m["seed"] for m in rec["recipes"][recipe]["members"] if m["released"])
+        assert f"for `{recipe}` it picks seed {seed}" in readme, recipe
+        if pick == rec["recipes"][recipe]["released"]:
+            assert f"the released {ALGO[recipe]} (seed {released}) is the rule's pick" in readme
+        else:
+            assert f"the released {ALGO[recipe]} (seed {released}) is not the rule's pick" in readme
 
 
 @pytest.mark.parametrize("suite_name", ["ops-validation", "ops-test"])
