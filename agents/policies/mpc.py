@@ -66,12 +66,20 @@ structure — the nodes, the eccentricity's daily libration — lies inside one 
 target 0.5 × the window minus a 0.004° navigation margin. Minimum fuel drives the state to the target's edge and
 holds it there, so a wider target is cheaper. Each setting's measured effect: docs/baselines.md ("`mpc`").
 
-Env settings required (checked, ValueError naming the key otherwise): ``action_mode = "throttle"``,
-``action_frame = "RSW"``, ``epoch_range_days = 0``. Everything else (thrust, mass, station, window, force model,
-control interval) is taken from the env config: no retuning per scenario.
+Env settings required (checked, ValueError naming the key otherwise): ``action_mode = "throttle"`` (with
+``thrusters``: either mode), ``action_frame = "RSW"``, ``epoch_range_days = 0``. Everything else (thrust, mass,
+station, window, force model, control interval) is taken from the env config: no retuning per scenario.
+
+With the operations track's ``thrusters`` the decision is each thruster's Δv (a linear programme), and the other
+options enter as docs/operations.md ("Baselines on the thrusters") describes: firing rules by rounding the
+programme's on-times (:meth:`MPCPolicy._round_firings`), the shadow ahead as zero bounds
+(:meth:`MPCPolicy.firing_window`), announced failures as zero bounds with a re-plan.
 
 Per-row policy state: step index k, steps since the last plan, an "initialized" flag, then the Δv of the next
-2 × (``replan_hours`` / Δt) intervals of the current plan (station RSW, m/s; the second half is the fallback).
+2 × (``replan_hours`` / Δt) intervals of the current plan (station RSW, m/s; the second half is the fallback;
+with thrusters one Δv per thruster), then with thrusters each thruster's health and, under firing rules, its
+firing history (last end, ran-to-end flag, the last ``max_per_day`` starts and their ring index) and its owed
+on-time.
 """
 from __future__ import annotations
 
@@ -482,7 +490,7 @@ def station_to_satellite_rsw_nb(x_station, rel, dv, out):
 
 
 class MPCPolicy(Policy):
-    """Receding-horizon minimum-fuel MPC (module docstring) in throttle mode, station/satellite RSW thrust.
+    """Receding-horizon minimum-fuel MPC (module docstring) in throttle mode (either mode on thrusters), RSW thrust.
 
     ``MPCPolicy(env_config, mpc_config)``: the env config (``GeoSKConfig``, YAML path or mapping; ``action_mode
     = "throttle"``, ``action_frame = "RSW"``, ``epoch_range_days = 0``) and an :class:`MPCConfig`, mapping or YAML
