@@ -97,9 +97,9 @@ def test_recipe_arguments_name_a_shipped_recipe_or_list_members(tmp_path):
 
 def test_the_shipped_recipes_are_five_seeds_of_the_shipped_configs():
     rec = shipped_recipes()
-    assert set(rec) == {"ppo-recipe"}
-    assert rec["ppo-recipe"]["config"] == "ppo.yaml"
-    for name, released in (("ppo-recipe", "ppo"),):
+    assert set(rec) == {"ppo-recipe", "sac-recipe"}
+    assert rec["ppo-recipe"]["config"] == "ppo.yaml" and rec["sac-recipe"]["config"] == "sac.yaml"
+    for name, released in (("ppo-recipe", "ppo"), ("sac-recipe", "sac")):
         members = rec[name]["members"]
         assert len(members) == 5 and released in members
         if all((ROOT / m).is_dir() for m in members if "/" in m):  # shipped: each member is the config, its seed

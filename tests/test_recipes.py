@@ -101,7 +101,7 @@ def test_recipes_page_of_a_suite_folder(tmp_path):
 
 @pytest.mark.parametrize("args, msg", [
     (["--recipe", "ppo=ppo"], "--recipe scores networks of a suite run: give it with --suite, --merge or --report"),
-    (["--report", "docs/reports/test", "--recipe", "ppo"], "--recipe 'ppo': not a shipped recipe (ppo-recipe; "
+    (["--report", "docs/reports/test", "--recipe", "ppo"], "--recipe 'ppo': not a shipped recipe (ppo-recipe, sac-recipe; "
                                                            "configs/recipes.yaml)"),
     (["--report", "docs/reports/test", "--recipe", "x=nope"], "recipe 'x': member 'nope' is not a train.py network"),
     (["--report", "docs/reports/test", "--recipe", "x=ppo,sac"], "recipe 'x': member 'sac' was trained with another "
