@@ -19,8 +19,8 @@ sac-recipe:
   description: SAC, configs/sac.yaml (500 000 steps), training seeds 0-4
   config: sac.yaml
   members:
-    - sac                                        # seed 0, the released SAC
+    - agents/released/recipes/sac-recipe/seed-0
     - agents/released/recipes/sac-recipe/seed-1
-    - agents/released/recipes/sac-recipe/seed-2
+    - sac                                        # seed 2, the released SAC
     - agents/released/recipes/sac-recipe/seed-3
     - agents/released/recipes/sac-recipe/seed-4

@@ -60,7 +60,7 @@ train:
   env_mix:                    # half the envs fly 6-day episodes (many episode starts), as the PPO's
     - {}
     - {episode_days: 6.0}
-  seed: 0
+  seed: 2                     # the released agent's training seed, chosen on validation by the release rule (docs/benchmark.md)
   device: cpu
   torch_threads: 1            # 2 threads ran 8x slower: torch's spinning threads fight the env kernel's
   normalize_obs: true

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from agents.benchmark.leaderboard import build_leaderboard
-from agents.benchmark.recipe_record import (RELEASE_RULE, Recipe, parse_recipe_args, release_choice,
+from agents.benchmark.recipe_record import (RELEASE_MAX_ERR_DEG, RELEASE_RULE, Recipe, parse_recipe_args, release_choice,
                                             resolve_recipe, shipped_recipes)
 from agents.benchmark.stats import stratified_bootstrap
 from agents.rl.config import load_run_config
@@ -108,9 +108,9 @@ def test_the_shipped_recipes_are_five_seeds_of_the_shipped_configs():
 
 
 # -- the board ---------------------------------------------------------------------------------------------------
-def _run(policy, seed, dv, viol=0, days=10.0, lon=0.02):
+def _run(policy, seed, dv, viol=0, days=10.0, lon=0.02, lat=0.03):
     return {"policy": policy, "seed": seed, "dv_mps_per_year": dv, "max_abs_lon_err_deg": lon,
-            "max_abs_lat_err_deg": 0.03, "time_outside_window_frac": 0.0, "violations": viol, "days": days}
+            "max_abs_lat_err_deg": lat, "time_outside_window_frac": 0.0, "violations": viol, "days": days}
 
 
 def _board(tmp_path, docs, policies, recipes):
@@ -158,6 +158,18 @@ def test_the_board_scores_a_recipe_as_one_row_over_its_members(tmp_path):
     assert {e["policy"] for e in board["scenario_boards"]["s1"]} == {"m", "n1", "r"}
     with pytest.raises(ValueError, match="no recipe 'zz' on the board of 'validation'"):
         release_choice(board, "zz")
+
+
+def test_the_release_rule_passes_over_a_cheaper_member_with_a_wider_error(tmp_path):
+    """A member that spends less but holds an axis only to 0.06° (inside the ±0.1° window, no violation) is ranked
+    first by ΔV, and the rule picks the next one: both axes within ±0.05° in every run."""
+    docs = {"s1": [_run("n0", 0, 40, lat=0.03), _run("n0", 1, 40, lat=0.06), _run("n1", 0, 45, lon=0.05),
+                   _run("n1", 1, 45), _run("n2", 0, 44, lon=0.0501), _run("n2", 1, 44)]}
+    board = _board(tmp_path, docs, ["n0", "n1", "n2"], {"r": (["n0", "n1", "n2"], None)})
+    mb = board["recipes"]["r"]["member_board"]
+    assert [(e["policy"], e["rank"]) for e in mb] == [("n0", 1), ("n2", 2), ("n1", 3)]
+    assert release_choice(board, "r") == "n1"  # 0.05° is within the target, 0.0501° and 0.06° are not
+    assert f"±{RELEASE_MAX_ERR_DEG}°" in RELEASE_RULE and RELEASE_MAX_ERR_DEG == 0.05
 
 
 def test_a_recipe_with_a_seed_that_left_the_window_or_ended_early_is_not_ranked(tmp_path):

@@ -104,8 +104,11 @@ def test_recipes_page_of_a_suite_folder(tmp_path):
     (["--report", "docs/reports/test", "--recipe", "ppo"], "--recipe 'ppo': not a shipped recipe (ppo-recipe, sac-recipe; "
                                                            "configs/recipes.yaml)"),
     (["--report", "docs/reports/test", "--recipe", "x=nope"], "recipe 'x': member 'nope' is not a train.py network"),
-    (["--report", "docs/reports/test", "--recipe", "x=ppo,sac"], "recipe 'x': member 'sac' was trained with another "
-                                                                 "config than 'ppo', not only another seed: "),
+    (["--report", "docs/reports/test", "--recipe", "x=ppo,agents/released/recipes/sac-recipe/seed-0"],
+     "recipe 'x': member 'agents/released/recipes/sac-recipe/seed-0' was trained with another config than 'ppo', not "
+     "only another seed: "),
+    (["--report", "docs/reports/test", "--recipe", "x=ppo,sac"], "recipe 'x': training seed(s) [2] appear in more "
+                                                                 "than one member: ppo (seed 2), sac (seed 2)"),
     (["--suite", "test", "--policy", "mpc", "--recipe", "mpc=ppo"], "recipe 'mpc' has the name of a policy of the "
                                                                     "run: give it another"),
     (["--report", "docs/reports/year", "--recipe", "x=ppo"], "--recipe scores networks of a suite run: "

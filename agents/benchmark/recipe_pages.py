@@ -97,7 +97,8 @@ def write_recipe_page(folder: str | Path, recipes: Mapping[str, Sequence[str]] |
                       f"`{rec.get('released') or 'none'}`. Release rule: {rec.get('release_rule', '')}.", ""]
             pick = _rule_pick(board, name)
             if pick is not None or board.get("recipes"):
-                lines += [f"On this suite (`{result.suite}`) the rule picks `{pick or 'no member (none ranked)'}`"
+                lines += [f"On this suite (`{result.suite}`) the rule picks "
+                          + (f"`{pick}`" if pick else "no member (none is ranked and within the error target)")
                           + ("" if result.suite == "validation" else " (the rule is applied on `validation` only)")
                           + ".", ""]
         lines += ["| member | training seed | runs | complete | mean ΔV / ideal | max lon error (°) | max lat error (°) "

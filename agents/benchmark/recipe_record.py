@@ -15,9 +15,11 @@ are in ``configs/recipes.yaml``::
 members' configs must agree with each other except for the seed). The checked recipe (:class:`Recipe`) is recorded
 in the suite folder's ``suite.json`` (``recipes``), where the leaderboard reads it.
 
-**Release rule** (:data:`RELEASE_RULE`): the released network of a recipe is the member ranked first among the
-recipe's members on the ``validation`` suite's leaderboard (every run complete, zero violations, then the lowest mean
-ΔV / ideal); :func:`release_choice` applies it to a board.
+**Release rule** (:data:`RELEASE_RULE`): the released network of a recipe is, among the recipe's members ranked on
+the ``validation`` suite's leaderboard (every run complete, zero violations), those whose every run holds both axes
+within :data:`RELEASE_MAX_ERR_DEG` (±0.05°, half the benchmark's ±0.1° window), the one with the lowest mean ΔV /
+ideal. Ranking by ΔV alone among the window-holders would reward a lower ΔV bought with a wider error, which the
+benchmark does not count as better. :func:`release_choice` applies it to a board.
 """
 from __future__ import annotations
 
@@ -33,8 +35,9 @@ from .registry import released_agents, resolve_rl_path
 RECIPES_FILE = Path(__file__).resolve().parents[2] / "configs" / "recipes.yaml"
 # settings of a run's output, not of what it trains: members may differ in them (tune.py turns the progress bar off)
 OUTPUT_ONLY = ("train.progress_bar", "train.log_interval", "train.checkpoint_freq", "train.keep_replay_buffers")
-RELEASE_RULE = ("the member ranked first among the recipe's members on the validation suite's leaderboard (every run "
-                "complete, zero violations, then the lowest mean ΔV / ideal)")
+RELEASE_MAX_ERR_DEG = 0.05  # the benchmark's error target: half the ±0.1° window, on both axes
+RELEASE_RULE = ("on the validation suite, among the recipe's members with every run complete, zero violations and "
+                f"both axes within ±{RELEASE_MAX_ERR_DEG}° in every run, the one with the lowest mean ΔV / ideal")
 
 
 @dataclass(frozen=True)
@@ -195,9 +198,11 @@ def parse_recipe_args(items: Sequence[str], policies: Sequence[str] | None = Non
 
 def release_choice(board: Mapping[str, Any], recipe: str) -> str | None:
     """The member :data:`RELEASE_RULE` picks for ``recipe`` on a (validation) suite's leaderboard (its members ranked
-    among themselves, ``board["recipes"][recipe]["member_board"]``), None if no member is ranked."""
+    among themselves by ΔV / ideal, ``board["recipes"][recipe]["member_board"]``): the best-ranked member whose worst
+    run holds both axes within :data:`RELEASE_MAX_ERR_DEG`; None if no member qualifies."""
     if recipe not in (board.get("recipes") or {}):
         raise ValueError(f"no recipe {recipe!r} on the board of {board.get('suite')!r} "
                          f"(recipes: {sorted(board.get('recipes') or {})})")
-    ranked = [e for e in board["recipes"][recipe]["member_board"] if e.get("rank") is not None]
-    return min(ranked, key=lambda e: e["rank"])["policy"] if ranked else None
+    ok = [e for e in board["recipes"][recipe]["member_board"] if e.get("rank") is not None
+          and max(e["max_abs_lon_err_deg"]["max"], e["max_abs_lat_err_deg"]["max"]) <= RELEASE_MAX_ERR_DEG]
+    return min(ok, key=lambda e: e["rank"])["policy"] if ok else None

@@ -3,6 +3,7 @@ env:
   station_lon_deg: 143.0
   station_lat_deg: 0.0
   station_radius_m: 42165750.0
+  geostationary: true
   epoch: '2024-03-21T12:00:00Z'
   epoch_range_days: 365.0
   episode_days: 120.0
@@ -107,7 +108,7 @@ train:
   env_mix:
   - {}
   - episode_days: 6.0
-  seed: 0
+  seed: 2
   device: cpu
   torch_threads: 1
   normalize_obs: true
@@ -123,7 +124,7 @@ train:
   checkpoint_freq: 250000
   keep_replay_buffers: 1
   log_interval: 1
-  progress_bar: true
+  progress_bar: false
   smooth_arcs: 10.0
   smooth_s: 3.0
   smooth_after_days: 1.0
