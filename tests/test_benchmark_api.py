@@ -150,6 +150,19 @@ def test_merge_puts_a_user_run_beside_a_suite_run(tmp_path, user_module):
     with pytest.raises(ValueError, match="appear in more than one folder"):
         merge([tmp_path / "ours", tmp_path / "all"], tmp_path / "again")
     assert evaluate_main(["--merge", f"{tmp_path / 'ours'},{tmp_path / 'ours'}", "--out", str(tmp_path / "x")]) == 2
+    # --replace: a policy re-flown in a later folder keeps that folder's runs; --drop leaves a policy out; both said
+    assert evaluate_main(["--merge", f"{tmp_path / 'all'},{tmp_path / 'ours'}", "--replace", "--drop", "tpm-case2b",
+                          "--out", str(tmp_path / "again")]) == 0
+    again = BenchmarkResult.from_folder(tmp_path / "again")
+    assert _strip([r.metrics for r in again.runs("lqr")]) == _strip([r for r in ours if r["policy"] == "lqr"])
+    assert len(again.runs("lqr")) == 1 and {r.policy for r in again.leaderboard} == runs.keys() - {"tpm-case2b"}
+    rec = json.loads((tmp_path / "again" / "suite.json").read_text())
+    assert rec["dropped"] == ["tpm-case2b"] and rec["replaced"] == {"lqr": [str(tmp_path / "all")]}
+    scn = json.loads((tmp_path / "again" / "test-143e-2034" / "metrics.json").read_text())
+    assert scn["dropped"] == ["tpm-case2b"] and scn["replaced"] == {"lqr": [str(tmp_path / "all" / "test-143e-2034")]}
+    with pytest.raises(ValueError, match=r"cannot drop \['nope'\]: not a policy"):
+        merge([tmp_path / "ours", tmp_path / "mine"], tmp_path / "y", drop=["nope"])
+    assert evaluate_main(["--drop", "lqr", "--out", str(tmp_path / "z")]) == 2  # --drop without --merge
 
 
 @pytest.mark.parametrize("args, msg", [

@@ -356,8 +356,10 @@ def evaluate(policy: Any, *, suite: str | Path | None = None, scenarios: Sequenc
 
 
 # -- merging result folders --------------------------------------------------------------------------------------
-def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
-    """One evaluation folder (runs, traces, report) from several of the same scenario (config, days, seeds)."""
+def _merge_scenario(folders: Sequence[Path], out: Path, drop: Sequence[str] = (), replace: bool = False) -> None:
+    """One evaluation folder (runs, traces, report) from several of the same scenario (config, days, seeds), the
+    runs of the policies in ``drop`` left out (recorded as ``dropped``); with ``replace`` a policy in several
+    folders keeps the runs of the last (recorded as ``replaced``: policy → the folders whose runs it replaced)."""
     docs = []
     for f in folders:
         path = f / "metrics.json"
@@ -373,6 +375,17 @@ def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
         for key in ("days", "seeds", "epoch"):
             if d["scenario"][key] != ref[key]:
                 raise ValueError(f"{f} has another scenario ({key} differs from {folders[0]})")
+    for d in docs:
+        d["runs"] = [r for r in d["runs"] if r["policy"] not in drop]
+    # policies in order of first appearance: a replaced policy keeps its place
+    order = {p: i for i, p in enumerate(dict.fromkeys(r["policy"] for d in docs for r in d["runs"]))}
+    replaced: dict[str, list[str]] = {}
+    if replace:
+        last = {r["policy"]: i for i, d in enumerate(docs) for r in d["runs"]}
+        for i, (f, d) in enumerate(zip(folders, docs)):
+            for p in dict.fromkeys(r["policy"] for r in d["runs"] if last[r["policy"]] != i):
+                replaced.setdefault(p, []).append(str(f))
+            d["runs"] = [r for r in d["runs"] if last[r["policy"]] == i]
     rows, seen, commands = [], set(), []
     for f, d in zip(folders, docs):
         commands.append(d["scenario"].get("command", f"(from {f})"))
@@ -382,6 +395,7 @@ def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
                 raise ValueError(f"{key[0]} seed {key[1]} appears in more than one folder")
             seen.add(key)
             rows.append(r)
+    rows.sort(key=lambda r: order[r["policy"]])  # stable: each policy's runs stay in their seed order
     # all or nothing; the sources are read before out changes (it may be one of them)
     with StagedOutput(out) as stage:
         for f, d in zip(folders, docs):
@@ -394,6 +408,10 @@ def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
                             "command": "\n".join(dict.fromkeys(commands))},
                "ideal_dv": docs[0].get("ideal_dv"), "runs": rows, "summary": summarize(rows),
                "merged_from": [str(f) for f in folders]}
+        if drop:
+            doc["dropped"] = list(drop)
+        if replaced:
+            doc["replaced"] = replaced
         if doc["ideal_dv"] is None:
             doc["ideal_dv"] = track_yardstick(GeoSKConfig.from_dict(ref["config"]), float(ref["days"]))
         (stage.path / "metrics.json").write_text(json.dumps(doc, indent=1, default=str) + "\n")
@@ -401,18 +419,30 @@ def _merge_scenario(folders: Sequence[Path], out: Path) -> None:
         stage.commit()
 
 
-def merge(folders: Sequence[str | Path], out: str | Path) -> BenchmarkResult:
+def merge(folders: Sequence[str | Path], out: str | Path, drop: Sequence[str] = (),
+          replace: bool = False) -> BenchmarkResult:
     """One result from several folders: single-scenario folders of the same scenario, or suite folders of the same
     suite, seeds and lengths (every policy of each, one leaderboard; each run keeps its source, sha256 and
-    command). ValueError naming what differs; ``out`` is written all or nothing per folder."""
+    command). ``drop``: policies whose runs are left out (a network re-released under another name, runs made
+    stale by a change), named in the record as ``dropped``. ``replace``: a policy in several folders keeps the runs
+    of the last one (re-flown after a change), named in the record as ``replaced``; without it such a policy is an
+    error. ValueError naming what differs or a policy to drop that is in no folder; ``out`` is written all or
+    nothing per folder."""
     folders = [Path(f) for f in folders]
     out = Path(out)
+    drop = list(dict.fromkeys(drop))
     if len(folders) < 2:
         raise ValueError("merge needs at least two folders")
     suites = [(f / SUITE_INDEX).is_file() for f in folders]
     if not any(suites):
+        present = {r["policy"] for f in folders if (f / "metrics.json").is_file()
+                   for r in json.loads((f / "metrics.json").read_text())["runs"]}
+        unknown = [p for p in drop if p not in present]
+        if unknown:
+            raise ValueError(f"cannot drop {unknown}: no runs of them in {[str(f) for f in folders]} "
+                             f"(policies: {sorted(present)})")
         with OutputLock(out):
-            _merge_scenario(folders, out)
+            _merge_scenario(folders, out, drop, replace)
         return BenchmarkResult.from_folder(out)
     if not all(suites):
         raise ValueError("cannot merge suite folders with single-scenario folders: "
@@ -434,16 +464,23 @@ def merge(folders: Sequence[str | Path], out: str | Path) -> BenchmarkResult:
                              f"{[s['name'] for s in r['scenarios'] if s['name'] not in r.get('done', [])]})")
     names = [s["name"] for s in r0["scenarios"]]
     policies = list(dict.fromkeys(p for r in recs for p in r["policies"]))
+    unknown = [p for p in drop if p not in policies]
+    if unknown:
+        raise ValueError(f"cannot drop {unknown}: not a policy of {[str(f) for f in folders]} (policies: {policies})")
+    policies = [p for p in policies if p not in drop]
     dup = sorted({p for p in policies if sum(p in r["policies"] for r in recs) > 1})
-    if dup:
-        raise ValueError(f"policy(ies) {dup} appear in more than one folder")
+    if dup and not replace:
+        raise ValueError(f"policy(ies) {dup} appear in more than one folder (replace: the last folder's runs)")
+    replaced = {p: [str(f) for f, r in zip(folders, recs) if p in r["policies"]][:-1] for p in dup}
     with OutputLock(out):
         for n in names:
-            _merge_scenario([f / n for f in folders], out / n)
+            _merge_scenario([f / n for f in folders], out / n, drop, replace)
         record = {**r0, "policies": policies, "command": "\n".join(r.get("command", "") for r in recs),
                   "not_run": {n: {k: v for r in recs for k, v in r.get("not_run", {}).get(n, {}).items()}
                               for n in names},
                   "done": names, "merged_from": [str(f) for f in folders],
+                  "dropped": list(dict.fromkeys([*(p for r in recs for p in r.get("dropped", [])), *drop])),
+                  "replaced": {**{k: v for r in recs for k, v in r.get("replaced", {}).items()}, **replaced},
                   "left_out_of_default": {k: v for k, v in r0.get("left_out_of_default", {}).items()
                                           if k not in policies}}
         record["benchmark_result"], record["label"] = suite_label(record)

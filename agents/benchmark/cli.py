@@ -173,6 +173,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--merge", default=None, metavar="DIR1,DIR2,...",
                    help="combine evaluation folders of the SAME scenario and seeds, or suite folders of the same "
                         "suite, seeds and lengths, into --out: every policy on one leaderboard")
+    p.add_argument("--drop", default="", metavar="POLICY,POLICY,...",
+                   help="with --merge: leave these policies' runs out (a network re-released under another name, "
+                        "runs made stale by a change); the merged record names them as dropped")
+    p.add_argument("--replace", action="store_true",
+                   help="with --merge: a policy in several folders keeps the runs of the last one (re-flown after "
+                        "a change); the merged record names the folders it replaced")
     p.add_argument("--report", type=Path, metavar="DIR", default=None,
                    help="only (re)write the report of an existing evaluation folder DIR (metrics.json, traces/)")
     p.add_argument("--recipe", action="append", default=[], metavar="NAME|NAME=POLICY,POLICY,...",
@@ -339,11 +345,14 @@ def main(argv=None) -> int:
                     raise ValueError(f"recipe {clash[0]!r} has the name of a policy of the run: give it another")
         except (ValueError, FileNotFoundError) as e:
             return _err(str(e))
+    if (a.drop or a.replace) and a.merge is None:
+        return _err("--drop and --replace choose the runs of a merge: give them with --merge")
     if a.report is not None:
         return rewrite_report(a.report, recipes)
     if a.merge is not None:
         try:
-            res = merge([Path(x) for x in a.merge.split(",") if x], a.out)
+            res = merge([Path(x) for x in a.merge.split(",") if x], a.out,
+                        drop=[x.strip() for x in a.drop.split(",") if x.strip()], replace=a.replace)
         except (ValueError, FileNotFoundError, OSError) as e:
             return _err(f"{e} (nothing written to {a.out} for the folder that failed)")
         except KeyboardInterrupt:
