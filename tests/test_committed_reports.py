@@ -99,7 +99,9 @@ def test_test_suite_report_is_the_release_command_on_todays_files():
     suite = load_suite("test")
     assert rec["suite"] == "test" and rec["days"] is None and rec["seeds"] == [0, 1, 2]
     assert [s["name"] for s in rec["scenarios"]] == suite.names and rec["done"] == suite.names
-    assert rec["policies"] == _with_members(default_suite_policies(), *RECIPES)
+    # the set the release command flies (a merge with --replace lists a re-flown policy where its folder came)
+    assert sorted(rec["policies"]) == sorted(_with_members(default_suite_policies(), *RECIPES))
+    assert len(set(rec["policies"])) == len(rec["policies"])
     assert rec["recipes"] == {r: _shipped_recipe(r) for r in RECIPES}
     assert all(not why for why in rec["not_run"].values()), rec["not_run"]
     for scn in suite.scenarios:
@@ -145,7 +147,8 @@ def test_validation_report_applies_the_release_rule_to_the_shipped_recipes():
     suite = load_suite("validation")
     assert rec["suite"] == "validation" and rec["days"] is None and rec["seeds"] == [0, 1, 2]
     assert rec["done"] == suite.names and rec["recipes"] == {r: _shipped_recipe(r) for r in RECIPES}
-    assert rec["policies"] == _with_members(["mpc", "tpm-case2b+nav"], *RECIPES)
+    assert sorted(rec["policies"]) == sorted(_with_members(["mpc", "tpm-case2b+nav"], *RECIPES))
+    assert len(set(rec["policies"])) == len(rec["policies"])
     for scn in suite.scenarios:
         check_evaluation_folder(VALIDATION / scn.name, scn.evaluation_config(), scn.days, rec["policies"])
     board = _json(VALIDATION / "leaderboard.json")
