@@ -121,3 +121,16 @@ def test_bootstrap_defaults_and_the_smallest_resample_count():
     scores = {"a": [1.0, 2.0, 4.0], "b": [3.0, 5.0]}
     point, lo, hi = stratified_bootstrap(scores, "mean", reps=1)  # one resample: the interval is that resample
     assert lo == hi and point == pytest.approx(3.0)
+
+
+def test_profile_grid_spans_every_run():
+    """The figure's τ grid starts below the smallest ratio and ends beyond the largest, so every profile runs from 0
+    to 1 on it (a policy at 3× the ideal is not cut off)."""
+    from agents.benchmark.recipe_pages import TAU_STEP, profile_taus
+
+    runs = {"a": [0.97, 1.02], "b": [1.4, 3.01]}
+    taus = profile_taus([x for v in runs.values() for x in v])
+    assert taus[0] == pytest.approx(0.95 - TAU_STEP) and taus[-1] == pytest.approx(3.05 + TAU_STEP)
+    prof = performance_profile(runs, taus)
+    assert prof[0] == 0.0 and prof[-1] == 1.0
+    assert profile_taus([float("nan")])[0] == pytest.approx(0.9)  # no finite run: a default span

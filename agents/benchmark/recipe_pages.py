@@ -20,7 +20,18 @@ from .stats import performance_profile
 from .style import policy_styles
 
 MPC_NAMES = ("mpc", "mpc-lat022")
-TAUS = np.linspace(0.9, 2.2, 131)
+TAU_STEP = 0.05  # the profile's τ range: the runs' ratios, widened to this step on each side
+
+
+def profile_taus(ratios: Sequence[float], n: int = 400) -> np.ndarray:
+    """The τ grid of a performance profile: from below the smallest ratio to beyond the largest (every curve rises
+    from 0 to 1 inside it, whatever the policies spend)."""
+    r = np.asarray([x for x in ratios if np.isfinite(x)], dtype=float)
+    if r.size == 0:
+        return np.linspace(0.9, 2.0, n)
+    lo = np.floor(r.min() / TAU_STEP) * TAU_STEP - TAU_STEP
+    hi = np.ceil(r.max() / TAU_STEP) * TAU_STEP + TAU_STEP
+    return np.linspace(lo, hi, n)
 
 
 def references(result: BenchmarkResult) -> tuple[list[str], str | None, str | None]:
@@ -56,7 +67,7 @@ def write_recipe_page(folder: str | Path, recipes: Mapping[str, Sequence[str]] |
     def poi(members: Sequence[str], other: str | None) -> float | None:
         return None if other is None else improvement(result, list(members), [other])
 
-    rows, doc = [], {"folder": str(folder), "label": result.label, "reps": reps, "seed": seed, "mpc": mpc,
+    rows, doc = [], {"suite": result.suite, "label": result.label, "reps": reps, "seed": seed, "mpc": mpc,
                      "best_classical": best, "recipes": [], "classical": []}
     for kind, group in (("recipes", learned), ("classical", classical)):
         for name, st in group.items():
@@ -187,23 +198,30 @@ def _profile_figure(result: BenchmarkResult, learned: Mapping[str, RecipeStats],
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8.0, 4.8), dpi=120)
+    fig, ax = plt.subplots(figsize=(10.0, 4.8), dpi=120)
     styles = policy_styles(list(classical) + list(learned))
+    by_row = {}
     for name, st in list(classical.items()) + list(learned.items()):
         runs = {}
         for r in result.runs():
             if r.policy in st.members and r.complete and r.dv_over_ideal is not None:
                 runs.setdefault(r.scenario, []).append(r.dv_over_ideal)
+        by_row[name] = runs
+    taus = profile_taus([x for runs in by_row.values() for v in runs.values() for x in v])
+    for name, st in list(classical.items()) + list(learned.items()):
+        runs = by_row[name]
         sty = styles.get(name, {})
-        ax.step(TAUS, performance_profile(runs, TAUS), where="post", label=f"{name} ({len(st.members)} network"
+        ax.step(taus, performance_profile(runs, taus), where="post", label=f"{name} ({len(st.members)} network"
                 f"{'s' if len(st.members) != 1 else ''})" if name in learned else name,
                 color=sty.get("color"), lw=2.6 if name in learned else 1.4, ls="-" if name in learned else "--")
     ax.set_xlabel("τ: ΔV / ideal ΔV")
     ax.set_ylabel("fraction of runs with ΔV / ideal ≤ τ")
     ax.set_title("Performance profiles (every scenario × seed; solid: recipes over training seeds)", fontsize=10)
     ax.set_ylim(-0.02, 1.02)
+    ax.set_xlim(taus[0], taus[-1])
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right", ncol=2)
+    # beside the axes: inside, the legend hides the profiles that rise late
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
