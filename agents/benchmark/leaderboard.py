@@ -229,14 +229,16 @@ def _iqm(scores: Mapping[str, Sequence[float]]) -> dict[str, float] | None:
 
 
 def _run_scores(doc: Mapping[str, Any]) -> dict[str, list[float]]:
-    """policy → ΔV / ideal of each complete run of one scenario's document."""
-    ideal = ideal_mps_per_year(doc.get("ideal_dv"))
-    asked = doc.get("scenario", {}).get("days")
-    dt_days = float(doc.get("scenario", {}).get("config", {}).get("control_interval_s", 0.0)) / 86400.0
+    """policy → ΔV / ideal of each complete run of one scenario's document (completeness and the ratio as
+    :class:`~agents.benchmark.results.RunResult` has them)."""
+    from .results import scenario_result
+
+    if not doc.get("runs"):
+        return {}
     out: dict[str, list[float]] = {}
-    for r in doc.get("runs", []) if ideal else ():
-        if asked is None or float(r["days"]) >= float(asked) - dt_days - 1e-9:
-            out.setdefault(r["policy"], []).append(float(r["dv_mps_per_year"]) / ideal)
+    for r in scenario_result("", doc, "").runs:
+        if r.complete and r.dv_over_ideal is not None:
+            out.setdefault(r.policy, []).append(r.dv_over_ideal)
     return out
 
 
