@@ -160,6 +160,8 @@ def test_merge_puts_a_user_run_beside_a_suite_run(tmp_path, user_module):
     assert rec["dropped"] == ["tpm-case2b"] and rec["replaced"] == {"lqr": [str(tmp_path / "all")]}
     scn = json.loads((tmp_path / "again" / "test-143e-2034" / "metrics.json").read_text())
     assert scn["dropped"] == ["tpm-case2b"] and scn["replaced"] == {"lqr": [str(tmp_path / "all" / "test-143e-2034")]}
+    # a replaced policy keeps its place (first in 'all'), in the runs as in the policy list
+    assert [r["policy"] for r in scn["runs"]] == scn["scenario"]["policies"] == ["lqr", "geosk_test_userpol:Brake"]
     with pytest.raises(ValueError, match=r"cannot drop \['nope'\]: not a policy"):
         merge([tmp_path / "ours", tmp_path / "mine"], tmp_path / "y", drop=["nope"])
     assert evaluate_main(["--drop", "lqr", "--out", str(tmp_path / "z")]) == 2  # --drop without --merge

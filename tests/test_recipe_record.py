@@ -72,6 +72,17 @@ def test_duplicate_seeds_non_networks_and_empty_recipes_are_refused(tmp_path):
         resolve_recipe("r", [])
 
 
+def test_a_recipe_has_at_most_one_released_network(tmp_path, monkeypatch):
+    import agents.benchmark.recipe_record as rr
+
+    a, b, c = _member(tmp_path, "s0", 0), _member(tmp_path, "s1", 1), _member(tmp_path, "s2", 2)
+    monkeypatch.setattr(rr, "released_agents", lambda: [a, b])  # two members shipped as released agents
+    with pytest.raises(ValueError, match=r"recipe 'r': more than one member is a released agent: \[.*s0.*s1.*\]"):
+        resolve_recipe("r", [a, b, c])
+    monkeypatch.setattr(rr, "released_agents", lambda: [b])
+    assert resolve_recipe("r", [a, b, c]).released == b
+
+
 def test_recipe_arguments_name_a_shipped_recipe_or_list_members(tmp_path):
     a, b = _member(tmp_path, "s0", 0), _member(tmp_path, "s1", 1)
     f = tmp_path / "recipes.yaml"
