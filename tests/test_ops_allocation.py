@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from agents.benchmark.registry import resolve_policy
+from agents.benchmark.suites import check_policy_names
 from agents.policies.allocation import ThrusterAllocation
+from agents.policies.nav import NavFilteredPolicy
 from agents.policies.zero import ZeroPolicy
 from geosk_env.config import GeoSKConfig
 from geosk_env.env import GeoSKEnv
@@ -68,8 +70,28 @@ def test_thrusters_names_resolve_and_refuse_by_name():
         resolve_policy("mpc+thrusters", GeoSKConfig(episode_days=3.0))
     with pytest.raises(ValueError, match="takes a classical baseline"):
         resolve_policy("ppo+thrusters", CFG)
-    with pytest.raises(ValueError, match="needs an inner policy commanding RSW thrust"):
-        resolve_policy("tpm-case2+thrusters", CFG)  # the target point method commands EME2000 pulses
+    # the target point method plans its arcs held in the fix's RSW frame here (EME2000 on GeoSK-v0), in pulse mode
+    for name in ("tpm-case2+thrusters", "tpm-case2b+nav+thrusters"):
+        inner = resolve_policy(name, CFG).policy.inner
+        assert (inner.env_config.action_frame, inner.env_config.action_mode) == ("RSW", "pulse"), name
+        assert inner.env_config.thrusters is None
+    assert isinstance(resolve_policy("tpm-case2b+nav+thrusters", CFG).policy.inner, NavFilteredPolicy)
+    # with sparse fixes its filter reads the fix's age (it coasts on a held fix) and the planner the 19 entries
+    nav = CFG.with_overrides(navigation={"fix_every": 4, "outages": [[1.0, 1.5]]})
+    alloc = resolve_policy("tpm-case2b+nav+thrusters", nav).policy
+    assert alloc.inner_dim == 20 and alloc.inner._age_col == 0 and alloc.inner.policy.obs_dim == 19
+    env = GeoSKEnv(nav)
+    obs, _ = env.reset(seed=0)
+    alloc.reset()
+    for _ in range(6):  # fresh and held fixes
+        a, _ = alloc.predict(obs)
+        assert a.shape == (4,) and np.all((a >= 0) & (a <= 1))
+        obs, *_ = env.step(a)
+    assert resolve_policy("tpm-case2", GeoSKConfig(episode_days=3.0)).env_config.action_frame == "EME2000"
+    # evaluate.py's name check before anything runs: a +thrusters name passes on its stem, a learned one is refused
+    check_policy_names(["tpm-case2b+nav+thrusters", "mpc+thrusters"])
+    with pytest.raises(ValueError, match=r"'\+thrusters' takes a classical baseline .*'ppo' is not one"):
+        check_policy_names(["ppo+thrusters"])
 
 
 @pytest.mark.slow

@@ -87,6 +87,8 @@ class BaselineSpec:
     build: Callable[[GeoSKConfig], Policy]
     nav_build: Callable[[GeoSKConfig], Policy] | None = None  # the policy put behind the filter (default: build)
     thrusters_env: dict[str, Any] | None = None  # its settings on a scenario with thrusters (None: it cannot fly them)
+    # its settings when flown through NAME+thrusters (None: env_overrides): the allocation needs an RSW vector
+    allocation_env: dict[str, Any] | None = None
 
     def overrides(self, scenario: GeoSKConfig, name: str) -> dict[str, Any]:
         """The env settings this baseline imposes on ``scenario``; ValueError if it cannot fly the scenario's
@@ -104,7 +106,10 @@ def _tpm(case: int, variant: str = "") -> BaselineSpec:
         return TargetPointPolicy(cfg, packaged_config(f"tpm_case{case}{variant}.yaml"))
 
     extra = ", planning every 0.10 d" if variant == "b" else ""
-    return BaselineSpec(f"target point method, Ikenaga et al. 2017 Case {case}{extra}", dict(TPM_ENV), build)
+    # through NAME+thrusters its ΔV direction is converted at the planning epoch into the fix's RSW frame and held
+    # there over the arc (the method's RSW reading), which the allocation maps to the thrusters
+    return BaselineSpec(f"target point method, Ikenaga et al. 2017 Case {case}{extra}", dict(TPM_ENV), build,
+                        allocation_env={**TPM_ENV, "action_frame": "RSW"})
 
 
 def _lqr_builder(model: str, observer: bool) -> Callable[[GeoSKConfig], Policy]:
@@ -339,8 +344,19 @@ def _resolve_on_thrusters(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
     if resolve_rl_path(stem) is not None or (stem not in BASELINES and nav_baseline(stem) is None):
         raise ValueError(f"'{THRUSTERS_SUFFIX}' takes a classical baseline ({', '.join(BASELINES)}, each also with "
                          f"'{NAV_SUFFIX}'); {stem!r} is not one")
-    inner = _resolve_named(stem, scenario.without_ops().with_overrides(action_mode="throttle"))
-    return ResolvedPolicy(name, ThrusterAllocation(inner.policy, scenario), scenario, {})
+    base = scenario.without_ops().with_overrides(action_mode="throttle")
+    spec = BASELINES[nav_baseline(stem) or stem]
+    if spec.allocation_env is None:
+        inner = _resolve_named(stem, base).policy
+    else:
+        cfg = with_policy_env(base, spec.allocation_env, stem)
+        if stem in BASELINES:
+            inner = spec.build(cfg)
+        else:  # the filter coasts on the scenario's held fixes (it reads their age); the planner sees the 19
+            nav_cfg = cfg if scenario.navigation is None else cfg.with_overrides(
+                navigation=scenario.to_dict()["navigation"])
+            inner = NavFilteredPolicy((spec.nav_build or spec.build)(cfg), nav_cfg)
+    return ResolvedPolicy(name, ThrusterAllocation(inner, scenario), scenario, {})
 
 
 def make_policy(name: str, base: GeoSKConfig) -> tuple[Policy, GeoSKConfig]:

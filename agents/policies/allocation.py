@@ -49,6 +49,11 @@ class ThrusterAllocation(Policy):
         from geosk_env.engine import obs_extra_names
 
         self._extra = obs_extra_names(c)
+        inner_extra = obs_extra_names(inner.env_config)
+        if inner_extra != self._extra[:len(inner_extra)]:
+            raise ValueError(f"ThrusterAllocation: the inner policy's observation entries {list(inner_extra)} are not "
+                             f"the first of the scenario's {list(self._extra)}")
+        self.inner_dim = OBS_DIM_V0 + len(inner_extra)
 
     def reset(self) -> None:
         self.inner.reset()
@@ -77,7 +82,8 @@ class ThrusterAllocation(Policy):
             raise ValueError(f"observation must have shape ({dim},) or (N, {dim}), got {obs.shape}")
         single = obs.ndim == 1
         rows = obs.reshape(1, -1) if single else obs
-        a, new_state = self.inner.predict(rows[:, :OBS_DIM_V0], state, episode_start, deterministic)
+        # the inner policy's own entries: GeoSK-v0's 19, then the fix's age if it coasts its filter on held fixes
+        a, new_state = self.inner.predict(rows[:, :self.inner_dim], state, episode_start, deterministic)
         out, _ = self._act(np.hstack([np.asarray(a, dtype=np.float64).reshape(len(rows), 3), rows[:, OBS_DIM_V0:]]),
                            None)
         return (out[0] if single else out), new_state

@@ -463,7 +463,7 @@ class NavFilteredPolicy(Policy):
             nf_all = nf
         z, filter_state = self.filter.update(obs19, state[:, :nf], coast)
         filtered = self.filtered_observation(obs19, z)
-        if extras.shape[1]:
+        if extras.shape[1] and self.policy.obs_dim > OBS_DIM:  # a policy planning on GeoSK-v0's 19 gets those only
             filtered = np.concatenate([filtered, extras], axis=1)
         actions, policy_state = self.policy.predict(filtered, state=state[:, nf_all:])
         policy_state = np.asarray(policy_state, dtype=float).reshape(obs.shape[0], -1)
