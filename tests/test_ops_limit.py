@@ -15,7 +15,7 @@ from scipy.optimize import linprog
 from geosk_env.dynamics.ideal_dv import physical_limit
 from geosk_env.ops.limit import ops_physical_limit, thruster_burn_cost
 from geosk_env.ops.thrusters import Thruster, ThrustersConfig, anti_nadir_four, check_controllable
-from test_ideal_dv_spans import B, C_A, DAY, V, _config, _drift
+from test_ideal_dv_spans import B, C_A, DAY, OMEGA_E, V, _config, _drift
 
 
 # HiGHS satisfies the equality rows to its feasibility tolerance, 1e-7: an absolute cost tolerance of 1e-6 (the
@@ -96,6 +96,26 @@ def test_ops_limit_on_the_synthetic_drift_is_the_free_limit_over_cos_cant():
     sep = ops_physical_limit(axes, days, 0.05, drift=_drift())
     assert sep.ns_true_mps == pytest.approx(free.ns_true_mps, rel=1e-12)
     assert sep.ew_combined_mps == pytest.approx(C_A * days * DAY, rel=1e-9)  # |T| + |N|: the E-W paid in full
+
+
+def test_ops_limit_charges_a_burn_no_shorter_than_the_minimum_on_time():
+    """Firing rules: a minimum on-time longer than every day's arc makes each node burn pay the efficiency of an arc
+    that long, sinc(ω·min_on/2), so on the synthetic drift (no e control) the limit is the impulsive ideal over it;
+    one shorter than every arc costs nothing."""
+    days = 30.0
+    cfg = _thruster_config(days)
+    free = ops_physical_limit(cfg, days, 0.05, drift=_drift())
+    assert free.granularity_mps == 0.0 and free.ecc_control_mps == 0.0
+    for min_on in (2.0 * free.arc_duration_s, 4 * 3600.0):
+        cfg.firing = SimpleNamespace(min_on_s=min_on)
+        p = ops_physical_limit(cfg, days, 0.05, drift=_drift())
+        assert p.limit_mps == pytest.approx(p.ideal_true_mps / sinc_half(OMEGA_E * min_on), rel=1e-12)
+        assert p.granularity_mps == pytest.approx(p.limit_mps - free.limit_mps, rel=1e-12) and p.granularity_mps > 0
+        assert p.arc_loss_mps == free.arc_loss_mps  # the finite-arc term is the arcs' own
+    cfg.firing = SimpleNamespace(min_on_s=0.5 * free.arc_duration_s)
+    assert ops_physical_limit(cfg, days, 0.05, drift=_drift()).limit_mps == free.limit_mps
+    with pytest.raises(ValueError, match="min_arc_s must be >= 0, got -1.0"):
+        physical_limit(_config(days=days), days, 0.05, drift=_drift(), min_arc_s=-1.0)
 
 
 def test_ops_limit_needs_thrusters():

@@ -300,6 +300,7 @@ class PhysicalLimit:
     arc_angle_deg: float            # mean arc angular length φ
     ns_box_credit_mps: float = 0.0  # v·(target − libration): the secular inclination an episode that starts at i = 0
     #                                 may leave uncorrected at its end (it ends at the target's edge); one-off, not a rate
+    granularity_mps: float = 0.0    # extra arc loss of burns no shorter than a minimum on-time (0: no such rule)
 
     @property
     def ideal_old_mps(self) -> float:
@@ -311,7 +312,7 @@ class PhysicalLimit:
 
     @property
     def limit_mps(self) -> float:
-        return self.ideal_true_mps + self.arc_loss_mps + self.ecc_control_mps
+        return self.ideal_true_mps + self.arc_loss_mps + self.ecc_control_mps + self.granularity_mps
 
     @property
     def episode_bound_mps(self) -> float:
@@ -345,7 +346,7 @@ class PhysicalLimit:
 
 def physical_limit(config, days: float | None = None, error_target_deg: float = 0.05, step_s: float = 1800.0,
                    drift: NaturalDrift | None = None, burn_cost=None,
-                   arc_thrust_n: float | None = None, arc_efficiency=None) -> PhysicalLimit:
+                   arc_thrust_n: float | None = None, arc_efficiency=None, min_arc_s: float = 0.0) -> PhysicalLimit:
     """The physical limit of a scenario over ``days`` (default the episode) holding |errors| ≤ ``error_target_deg``.
 
     The secular rates are fitted over max(days, 1 year) from the epoch (``drift``: a precomputed
@@ -354,8 +355,13 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
     :func:`geosk_env.ops.limit.thruster_burn_cost` for fixed thrusters), ``arc_thrust_n`` the thrust at which a burn's propellant ΔV accumulates (the arc's length;
     default the spacecraft's thrust), ``arc_efficiency(day, burn, φ, node_ra)`` the efficiency of burn 0 (at the node
     ``node_ra`` [rad]) or 1 (at node_ra + π) of an arc of angular length φ on ``day`` (None: sinc(φ/2) for both;
-    :func:`geosk_env.ops.limit.eclipse_arc_efficiency` moves burns out of the Earth's shadow).
+    :func:`geosk_env.ops.limit.eclipse_arc_efficiency` moves burns out of the Earth's shadow). ``min_arc_s``: the
+    shortest burn the thrusters may fire (a firing rule's minimum on-time); a day whose arc would be shorter pays the
+    efficiency of an arc that long (``granularity_mps``; :mod:`geosk_env.ops.limit`), 0 for none.
     """
+    min_arc_s = float(min_arc_s)
+    if not (min_arc_s >= 0.0 and math.isfinite(min_arc_s)):
+        raise ValueError(f"min_arc_s must be >= 0, got {min_arc_s}")
     days = float(config.episode_days if days is None else days)
     if not (days > 0.0 and math.isfinite(days)):
         raise ValueError(f"days must be > 0, got {days}")
@@ -401,7 +407,8 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
     e_at = np.column_stack([np.interp(day_edges, t, e_nat[:, j]) for j in range(2)])
     isp_g0 = sc.isp_s * G0_STANDARD
     acc_per_kg = sc.thrust_n if arc_thrust_n is None else float(arc_thrust_n)
-    tot = {"imp_ns": 0.0, "imp_ew": 0.0, "arc": 0.0, "full": 0.0, "ecc_sep": 0.0}
+    tot = {"imp_ns": 0.0, "imp_ew": 0.0, "arc": 0.0, "full": 0.0, "ecc_sep": 0.0, "gran": 0.0}
+    efficiency = arc_efficiency if arc_efficiency is not None else (lambda day, burn, phi, node_ra: sinc_half(phi))
     dv_cum = 0.0
     durations, angles = [], []
     for d in range(n_days):
@@ -419,9 +426,11 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
         tot["ecc_sep"] += 0.5 * v * float(np.linalg.norm(de))
         mass = sc.mass_kg * math.exp(-dv_cum / isp_g0)
 
-        def day_cost_per_burn(with_e: bool) -> tuple[float, float]:
+        def day_cost(with_e: bool, min_phi: float = 0.0) -> tuple[float, float]:
+            # fixed point: the arc length from the burn size, each burn's efficiency from its arc length (no shorter
+            # than min_phi)
             effs = [1.0, 1.0]
-            for _ in range(8):  # as day_cost, with each burn's own efficiency
+            for _ in range(8):
                 comps = []
                 for k_burn, sgn in enumerate((1.0, -1.0)):
                     eff = effs[k_burn]
@@ -432,30 +441,15 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
                     else:
                         comps.append(burn_cost(rp / eff, t_burn + tp / eff, sgn * n_burn / eff))
                 phi = EARTH_ROTATION_RATE * (sum(comps) / 2.0) * mass / acc_per_kg
-                effs = [arc_efficiency(d, k_burn, phi, node) for k_burn in (0, 1)]
-            return sum(comps), phi
-
-        def day_cost(with_e: bool) -> tuple[float, float]:
-            if arc_efficiency is not None:
-                return day_cost_per_burn(with_e)
-            eff = 1.0
-            for _ in range(8):  # fixed point: arc length from the burn size, efficiency from the arc length
-                comps = []
-                for sgn in (1.0, -1.0):
-                    tp = sgn * v * de_par / 4.0 if with_e else 0.0
-                    rp = sgn * v * de_perp / 2.0 if with_e else 0.0
-                    if burn_cost is None:
-                        comps.append(math.sqrt((n_burn / eff) ** 2 + (t_burn + tp / eff) ** 2 + (rp / eff) ** 2))
-                    else:
-                        comps.append(burn_cost(rp / eff, t_burn + tp / eff, sgn * n_burn / eff))
-                phi = EARTH_ROTATION_RATE * (sum(comps) / 2.0) * mass / acc_per_kg
-                eff = sinc_half(phi)
+                effs = [efficiency(d, k_burn, max(phi, min_phi), node) for k_burn in (0, 1)]
             return sum(comps), phi
 
         c_arc, _ = day_cost(False)
         c_full, phi = day_cost(True)
         tot["arc"] += c_arc
         tot["full"] += c_full
+        if min_arc_s > 0.0:
+            tot["gran"] += day_cost(True, EARTH_ROTATION_RATE * min_arc_s)[0] - c_full
         durations.append(phi / EARTH_ROTATION_RATE)
         angles.append(math.degrees(phi))
         dv_cum += c_full
@@ -483,6 +477,7 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
         drift_share_deg=math.degrees(drift_share),
         arc_duration_s=float(np.mean(durations)), arc_angle_deg=float(np.mean(angles)),
         ns_box_credit_mps=min(v * max(math.radians(target) - inc_lib, 0.0), ns_true),
+        granularity_mps=tot["gran"],
     )
 
 

@@ -19,7 +19,16 @@ cylinder of radius R_E − r·(R_☉ − R_E)/d_☉ (6 183 km at GEO) about the 
 r²(1 − cos²θ·cos²δ☉) < R_u² (θ the angle from the anti-Sun direction, δ☉ the Sun's declination), so a day's shadow
 is the orbit angles within η of the anti-Sun right ascension, cos η = √(1 − (R_u/r)²) / cos δ☉ (no eclipse when
 that exceeds 1: outside the eclipse seasons). The umbra is the narrowest shadow any ``min_power_fraction`` forbids,
-so the limit stays a lower bound. Not in this limit yet: the firing rules' granularity.
+so the limit stays a lower bound.
+
+With ``firing`` (on/off firings of at least ``min_on_s``) a node burn cannot be shorter than the minimum on-time.
+A day whose arc φ would be shorter than ω·min_on_s (ω the Earth's rotation rate) has its ΔV flown in a burn at
+least that long, whose efficiency is at most sinc(ω·min_on_s/2): several days' ΔV merged into one burn of length
+L ≥ min_on_s pays sinc(L/2) ≤ sinc(ω·min_on_s/2). So each such day is charged the efficiency of an arc
+min_on_s long; the extra over the finite-arc term is ``granularity_mps``, a lower bound again. It is zero whenever
+the daily arcs are longer than the minimum on-time, as on the track's shipped scenarios (arcs of ~25 min against
+10 min). The gaps between firings (``min_off_s``) and the firings a day do not bind the two node burns a day of the
+limit (12 h apart, two thrusters each: four firings) and are not in it.
 """
 from __future__ import annotations
 
@@ -114,8 +123,9 @@ def eclipse_arc_efficiency(config, days: float, r_m: float):
 def ops_physical_limit(config, days: float | None = None, error_target_deg: float = 0.05, step_s: float = 1800.0,
                        drift=None) -> PhysicalLimit:
     """The physical limit of ``config`` (a scenario with ``thrusters``) flown with its thrusters (the arcs fire the
-    two thrusters of the cheapest pair at full thrust together: arc thrust 2·F of the weaker) and, with
-    ``eclipse_no_fire``, with the node burns moved out of the Earth's shadow."""
+    two thrusters of the cheapest pair at full thrust together: arc thrust 2·F of the weaker), with
+    ``eclipse_no_fire`` with the node burns moved out of the Earth's shadow, and with ``firing`` with no burn shorter
+    than its minimum on-time (module docstring)."""
     if config.thrusters is None:
         raise ValueError("ops_physical_limit needs a scenario with thrusters; physical_limit is GeoSK-v0's")
     units = config.thrusters.resolve(config.spacecraft_model.thrust_n)
@@ -125,8 +135,10 @@ def ops_physical_limit(config, days: float | None = None, error_target_deg: floa
     if getattr(config, "eclipse_no_fire", None) is not None:
         r_m = drift.r_m if drift is not None else float(config.station_radius_m)
         eff = eclipse_arc_efficiency(config, span, r_m)
+    firing = getattr(config, "firing", None)
     return physical_limit(config, span, error_target_deg, step_s, drift, burn_cost=thruster_burn_cost(units),
-                          arc_thrust_n=arc_thrust, arc_efficiency=eff)
+                          arc_thrust_n=arc_thrust, arc_efficiency=eff,
+                          min_arc_s=0.0 if firing is None else float(firing.min_on_s))
 
 
 def track_yardstick(config, days: float, error_target_deg: float | None = None) -> dict:
