@@ -300,7 +300,8 @@ class PhysicalLimit:
     arc_angle_deg: float            # mean arc angular length φ
     ns_box_credit_mps: float = 0.0  # v·(target − libration): the secular inclination an episode that starts at i = 0
     #                                 may leave uncorrected at its end (it ends at the target's edge); one-off, not a rate
-    granularity_mps: float = 0.0    # extra arc loss of burns no shorter than a minimum on-time (0: no such rule)
+    granularity_mps: float = 0.0    # extra arc loss of burns no shorter than min_arc_s
+    min_arc_s: float = 0.0          # the shortest burn allowed (a firing rule's minimum on-time; 0: no such rule)
 
     @property
     def ideal_old_mps(self) -> float:
@@ -337,6 +338,8 @@ class PhysicalLimit:
 
     def to_dict(self) -> dict[str, float]:
         d = asdict(self)
+        if self.min_arc_s == 0.0:  # no minimum burn: the record of a scenario without firing rules, as before them
+            del d["granularity_mps"], d["min_arc_s"]
         for k in ("ideal_old_mps", "ideal_true_mps", "limit_mps", "episode_bound_mps"):
             d[k] = getattr(self, k)
         for k in [k for k in d if k.endswith("_mps")]:
@@ -477,7 +480,7 @@ def physical_limit(config, days: float | None = None, error_target_deg: float = 
         drift_share_deg=math.degrees(drift_share),
         arc_duration_s=float(np.mean(durations)), arc_angle_deg=float(np.mean(angles)),
         ns_box_credit_mps=min(v * max(math.radians(target) - inc_lib, 0.0), ns_true),
-        granularity_mps=tot["gran"],
+        granularity_mps=tot["gran"], min_arc_s=min_arc_s,
     )
 
 
