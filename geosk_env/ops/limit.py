@@ -25,9 +25,9 @@ With ``firing`` (on/off firings of at least ``min_on_s``) a node burn cannot be 
 A day whose arc φ would be shorter than ω·min_on_s (ω the Earth's rotation rate) has its ΔV flown in a burn at
 least that long, whose efficiency is at most sinc(ω·min_on_s/2): several days' ΔV merged into one burn of length
 L ≥ min_on_s pays sinc(L/2) ≤ sinc(ω·min_on_s/2). So each such day is charged the efficiency of an arc
-min_on_s long; the extra over the finite-arc term is ``granularity_mps``, a lower bound again. It is zero whenever
-the daily arcs are longer than the minimum on-time, as on the track's shipped scenarios (arcs of ~25 min against
-10 min). The gaps between firings (``min_off_s``) and the firings a day do not bind the two node burns a day of the
+min_on_s long; the extra over the finite-arc term is ``granularity_mps``, a lower bound again. It is zero on the
+days whose arcs are longer than the minimum on-time (on the shipped ops scenarios the mean arcs are 9–48 min
+against 10 min, and the term is at most 0.001 m/s/yr). The gaps between firings (``min_off_s``) and the firings a day do not bind the two node burns a day of the
 limit (12 h apart, two thrusters each: four firings) and are not in it.
 """
 from __future__ import annotations
