@@ -22,6 +22,7 @@ from agents.benchmark.recipe_record import release_choice, shipped_recipes
 from agents.benchmark.registry import released_agents, resolve_rl_path, with_policy_env
 from agents.benchmark.suites import load_suite
 from geosk_env.config import GeoSKConfig
+from geosk_env.ops.limit import track_yardstick
 
 ROOT = Path(__file__).resolve().parents[1]
 YEAR = ROOT / "docs" / "reports" / "year"
@@ -181,5 +182,7 @@ def test_ops_reports_are_their_commands_on_todays_files(suite_name):
     for scn in suite.scenarios:
         doc = check_evaluation_folder(folder / scn.name, scn.evaluation_config(), scn.days, list(suite.policies))
         assert doc["ideal_dv"]["physical_limit"]["track"] == "ops"
+        # scored against today's track limit (its terms, the firing rules' granularity among them)
+        assert doc["ideal_dv"] == _roundtrip(track_yardstick(scn.evaluation_config(), float(doc["scenario"]["days"])))
     assert _json(folder / "leaderboard.json") == _roundtrip(build_leaderboard(folder))
     assert (folder / "report.md").read_text().startswith(f"# GeoSK operations track: suite {suite_name}")
