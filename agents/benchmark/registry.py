@@ -332,6 +332,15 @@ def _resolve_named(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
     return out
 
 
+def thrusters_stem(name: str) -> str:
+    """NAME of a ``NAME+thrusters`` name; ValueError unless NAME is a classical baseline (or one with ``+nav``)."""
+    stem = name[: -len(THRUSTERS_SUFFIX)]
+    if resolve_rl_path(stem) is not None or (stem not in BASELINES and nav_baseline(stem) is None):
+        raise ValueError(f"'{THRUSTERS_SUFFIX}' takes a classical baseline ({', '.join(BASELINES)}, each also with "
+                         f"'{NAV_SUFFIX}'); {stem!r} is not one")
+    return stem
+
+
 def _resolve_on_thrusters(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
     """``NAME+thrusters``: the baseline NAME planning on the scenario without its operations options (in throttle
     mode), its thrust vector allocated to the scenario's thrusters (:mod:`agents.policies.allocation`)."""
@@ -341,9 +350,7 @@ def _resolve_on_thrusters(name: str, scenario: GeoSKConfig) -> ResolvedPolicy:
     if scenario.thrusters is None:
         raise ValueError(f"{name!r}: '{THRUSTERS_SUFFIX}' flies a baseline on a scenario's thrusters; this scenario "
                          f"has none (use {stem!r})")
-    if resolve_rl_path(stem) is not None or (stem not in BASELINES and nav_baseline(stem) is None):
-        raise ValueError(f"'{THRUSTERS_SUFFIX}' takes a classical baseline ({', '.join(BASELINES)}, each also with "
-                         f"'{NAV_SUFFIX}'); {stem!r} is not one")
+    thrusters_stem(name)
     base = scenario.without_ops().with_overrides(action_mode="throttle")
     spec = BASELINES[nav_baseline(stem) or stem]
     if spec.allocation_env is None:

@@ -38,7 +38,8 @@ from geosk_env.resources import configs_dir
 from .episodes import evaluation_config
 from .jobs import check_unique
 from .policyref import policy_ref
-from .registry import BASELINES, THRUSTERS_SUFFIX, looks_like_path, nav_baseline, resolve_policy, resolve_rl_path
+from .registry import (BASELINES, THRUSTERS_SUFFIX, looks_like_path, nav_baseline, resolve_policy, resolve_rl_path,
+                       thrusters_stem)
 
 SUITES_FILE = "suites.yaml"
 SCENARIO_DIR = "scenarios"
@@ -295,10 +296,7 @@ def check_policy_names(policies: Sequence[Any]) -> None:
             continue
         n = r.target
         if n.endswith(THRUSTERS_SUFFIX) and not looks_like_path(n):
-            n = n[: -len(THRUSTERS_SUFFIX)]  # a baseline on a scenario's thrusters: whether it has them is per scenario
-            if n not in BASELINES and nav_baseline(n) is None:
-                raise ValueError(f"'{THRUSTERS_SUFFIX}' takes a classical baseline ({', '.join(BASELINES)}, each also "
-                                 f"with '+nav'); {n!r} is not one")
+            thrusters_stem(n)  # a baseline on a scenario's thrusters: whether it has them is checked per scenario
             continue
         if looks_like_path(n) or n not in BASELINES and nav_baseline(n) is None:
             if resolve_rl_path(n) is None:
