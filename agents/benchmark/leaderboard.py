@@ -82,7 +82,7 @@ def scenario_entries(doc: Mapping[str, Any], not_run: Mapping[str, str] | None =
     bound = episode_bound_mps_per_year(doc.get("ideal_dv"))
     want = sorted(set(seeds if seeds is not None else doc.get("scenario", {}).get("seeds", [])))
     asked_days = doc.get("scenario", {}).get("days")
-    dt_days = float(doc.get("scenario", {}).get("config", {}).get("control_interval_s", 0.0)) / 86400.0
+    dt_s = float(doc.get("scenario", {}).get("config", {}).get("control_interval_s", 0.0))
     out = []
     for pol in dict.fromkeys(r["policy"] for r in doc["runs"]):
         rs = [r for r in doc["runs"] if r["policy"] == pol]
@@ -104,8 +104,7 @@ def scenario_entries(doc: Mapping[str, Any], not_run: Mapping[str, str] | None =
         missing = sorted(set(want) - set(e["seeds"]))
         # a run that ended before the span asked for (propellant spent, a window exit with terminate_on_exit):
         # its ΔV per year is not comparable with a full run's
-        short = sorted((int(r["seed"]), float(r["days"])) for r in rs
-                       if asked_days is not None and float(r["days"]) < float(asked_days) - dt_days - 1e-9)
+        short = sorted((int(r["seed"]), float(r["days"])) for r in rs if not run_complete(r["days"], asked_days, dt_s))
         e["complete"] = not missing and not short
         if missing:
             e["not_run"] = f"seeds {missing} missing"
@@ -228,17 +227,21 @@ def _iqm(scores: Mapping[str, Sequence[float]]) -> dict[str, float] | None:
     return {"point": point, "low": low, "high": high}
 
 
-def _run_scores(doc: Mapping[str, Any]) -> dict[str, list[float]]:
-    """policy → ΔV / ideal of each complete run of one scenario's document (completeness and the ratio as
-    :class:`~agents.benchmark.results.RunResult` has them)."""
-    from .results import scenario_result
+def run_complete(days_flown: float, asked_days: float | None, control_interval_s: float) -> bool:
+    """Whether a run flew the whole span asked for (within one control interval: the last step may end before the
+    span's end), the rule of every board and of :class:`~agents.benchmark.results.RunResult`."""
+    return asked_days is None or float(days_flown) >= float(asked_days) - control_interval_s / 86400.0 - 1e-9
 
-    if not doc.get("runs"):
-        return {}
+
+def _run_scores(doc: Mapping[str, Any]) -> dict[str, list[float]]:
+    """policy → ΔV / ideal of each complete run of one scenario's document."""
+    ideal = ideal_mps_per_year(doc.get("ideal_dv"))
+    asked = doc.get("scenario", {}).get("days")
+    dt_s = float(doc.get("scenario", {}).get("config", {}).get("control_interval_s", 0.0))
     out: dict[str, list[float]] = {}
-    for r in scenario_result("", doc, "").runs:
-        if r.complete and r.dv_over_ideal is not None:
-            out.setdefault(r.policy, []).append(r.dv_over_ideal)
+    for r in doc.get("runs", []) if ideal else ():
+        if run_complete(r["days"], asked, dt_s):
+            out.setdefault(r["policy"], []).append(float(r["dv_mps_per_year"]) / ideal)
     return out
 
 

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from .leaderboard import build_leaderboard, rank, scenario_entries
+from .leaderboard import build_leaderboard, rank, run_complete, scenario_entries
 from .protocol import scenario_label
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ def _run(scenario: str, row: Mapping[str, Any], y: Yardstick, asked_days: float,
     dv = float(row["dv_mps_per_year"])
     return RunResult(
         policy=row["policy"], scenario=scenario, seed=int(row["seed"]), days_flown=float(row["days"]),
-        complete=float(row["days"]) >= asked_days - dt_s / 86400.0 - 1e-9, dv_mps_per_year=dv,
+        complete=run_complete(row["days"], asked_days, dt_s), dv_mps_per_year=dv,
         dv_over_ideal=dv / y.ideal_mps_per_year if y.ideal_mps_per_year else None,
         dv_over_bound=dv / y.episode_bound_mps_per_year if y.episode_bound_mps_per_year else None,
         max_abs_lon_err_deg=float(row["max_abs_lon_err_deg"]), max_abs_lat_err_deg=float(row["max_abs_lat_err_deg"]),
