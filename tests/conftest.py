@@ -2,6 +2,13 @@
 collection puts the trainings, the Ray sweeps and the wheel build last). Only the order changes."""
 from __future__ import annotations
 
+import os
+
+# evaluate.py's worker pool by default 1 process in the tests (agents/benchmark/runner.py default_workers): each
+# spawned worker imports the stack anew (a few seconds of CPU), which doubled a short evaluation's CPU time beside the
+# other xdist worker; the tests of the pool itself pass --workers 2
+os.environ.setdefault("GEOSK_WORKERS", "1")
+
 # files whose tests train agents, start Ray or build a wheel (tens of seconds to minutes each)
 HEAVY_FILES = ("test_tune.py", "test_wheel.py", "test_train.py", "test_ray_eval.py", "test_rl_smooth_sac.py",
                "test_rl_age.py", "test_rl_act.py", "test_rl_smooth.py", "test_rl_ivec.py", "test_examples.py",

@@ -200,3 +200,24 @@ def test_agent_fast_path_gives_sb3_predict_actions_bit_for_bit(name):
     for row in x[:4]:  # one row at a time, as an episode runs (torch's batched and single-row sums may round apart)
         assert np.array_equal(pol._network_actions(row[None]), pol.model.predict(row[None], deterministic=True)[0])
     assert np.abs(want).max() <= 1.0 and not pol.model.policy.training
+
+
+def test_default_workers_come_from_geosk_workers_or_the_cores(monkeypatch, capsys):
+    """evaluate.py without --workers: GEOSK_WORKERS if set (a bad value is a named error, exit 2), else min(2, cores)."""
+    import os
+
+    from agents.benchmark.cli import main as evaluate_main
+    from agents.benchmark.runner import default_workers
+
+    monkeypatch.setenv("GEOSK_WORKERS", "3")
+    assert default_workers() == 3
+    monkeypatch.delenv("GEOSK_WORKERS")
+    assert default_workers() == min(2, os.cpu_count() or 1)
+    for bad in ("0", "-2", "two", "1.5"):
+        monkeypatch.setenv("GEOSK_WORKERS", bad)
+        with pytest.raises(ValueError, match=f"GEOSK_WORKERS must be a positive integer, got '{bad}'"):
+            default_workers()
+        with pytest.raises(SystemExit) as exc:
+            evaluate_main(["--policy", "lqr", "--days", "0.1", "--seeds", "0", "--out", "/nonexistent/x"])
+        assert exc.value.code == 2
+        assert f"GEOSK_WORKERS must be a positive integer, got '{bad}'" in capsys.readouterr().err

@@ -293,7 +293,7 @@ def test_obs_mask_and_filter():
 # resume after a kill (SAC: the replay buffer comes back too)
 # ----------------------------------------------------------------------------------------------------------------
 def test_sac_killed_after_first_checkpoint_resumes_from_it(tmp_path: Path):
-    total = 6144
+    total = 3072  # the first checkpoint (1024) lands early: the kill comes mid-run
     run = tmp_path / "sac"
     proc = subprocess.Popen([sys.executable, str(REPO / "train.py"), "--config", "configs/sac.yaml", "--smoke",
                              "--set", f"train.total_timesteps={total}", "--set", "train.progress_bar=false",

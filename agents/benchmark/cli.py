@@ -63,6 +63,7 @@ from .jobs import MAX_SEEDS, check_seeds, check_unique
 from .pages import write_report, write_suite_page
 from .staging import LOCK_NAME, STAGING_PREFIX, OutputLock
 from .registry import released_agents
+from .runner import default_workers
 from .suites import left_out_by_default, load_suite, named_scenarios
 
 
@@ -159,8 +160,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="GeoSK-v0 config YAML for the scenario, or the name of a shipped one (eutelsat_115wb.yaml; "
                         "default: the env defaults)")
     p.add_argument("--out", type=Path, default=Path("reports") / "eval", help="output folder (default reports/eval)")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
-                   help="parallel processes (default: min(2, cores))")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel processes (default: GEOSK_WORKERS if set, else min(2, cores))")
     p.add_argument("--backend", choices=("process", "ray"), default="process",
                    help="where the episodes run: local worker processes, or Ray tasks (agents/benchmark/ray_backend.py)")
     p.add_argument("--address", default=None,
@@ -207,6 +208,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     a.policies = [s.strip() for s in a.policy.split(",") if s.strip()]
     if not a.policies:
         p.error("--policy is empty")
+    if a.workers is None:
+        try:
+            a.workers = default_workers()
+        except ValueError as exc:
+            p.error(str(exc))
     if a.workers < 1:
         p.error(f"--workers must be >= 1, got {a.workers}")
     if a.address is not None and a.backend != "ray":

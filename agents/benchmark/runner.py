@@ -31,6 +31,21 @@ def progress_line(label: str, row: dict[str, Any]) -> str:
             f"max|lat| {row['max_abs_lat_err_deg']:.4f} deg, {row['violations']} violations ({row['wall_s']:.1f} s)")
 
 
+def default_workers() -> int:
+    """Worker processes of ``evaluate.py`` without ``--workers``: ``GEOSK_WORKERS`` if set (a positive integer;
+    the test suite sets 1, since each spawned worker imports the stack anew), else min(2, cores)."""
+    value = os.environ.get("GEOSK_WORKERS", "").strip()
+    if not value:
+        return min(2, os.cpu_count() or 1)
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"GEOSK_WORKERS must be a positive integer, got {value!r}")
+    return n
+
+
 def _call(task: tuple) -> tuple[Any, Any]:
     """A pool task ``(key, function, args)`` → ``(key, function(*args))`` (top-level, so it pickles)."""
     key, fn, args = task
