@@ -2,6 +2,7 @@
 # Every physical number (thrust F, mass, station, window, force model, control interval) comes from the env config;
 # these are the controller's own settings, the same for every scenario.
 horizon_days: 1.0        # prediction/control horizon (N = 48 intervals of 1800 s); 2 d / 4 d: ΔV −0.4 % / −0.5 % over a year at 2.2× / 4.9× the time
+failure_horizon_days: 2.0  # thrusters: the horizon of every plan after an announced failure (null: horizon_days)
 replan_hours: 3.0        # re-plan every 3 h (6 control intervals of 1800 s); 1.5 h or 6 h: ΔV within 0.2 %
 target_fraction: 0.5     # error target = 0.5 x the window half-widths (±0.05° in the default ±0.1° window) ...
 nav_margin_deg: 0.004    # ... minus this margin for navigation and prediction error (max errors over a year: 0.0460°)

@@ -270,3 +270,44 @@ def test_a_failed_solve_is_retried_once_with_the_default_refinement():
     q.solver = _FailingSolver()
     dv, info = q.solve(lon, np.zeros(6), None, 0.03)
     assert dv is None and not info["retried"] and q.retries == 0 and info["status"] == "NumericalError"
+
+
+# -- the failure horizon (thrusters only) -------------------------------------------------------------------------
+def _thruster_policy(**kw):
+    return MPCPolicy(dict(episode_days=1.0, thrusters={}), {**FAST, "failure_horizon_days": 0.5, **kw})
+
+
+def test_the_failure_horizon_is_for_thrusters_only_and_covered_by_the_span():
+    assert _policy(failure_horizon_days=0.5).n_horizon_failed is None  # GeoSK-v0: the plans are unchanged
+    assert _policy().span_end_s == (48 + 2 + 12) * DT + 3600.0
+    pol = _thruster_policy()
+    assert pol.n_horizon == 12 and pol.n_horizon_failed == 24
+    assert pol.span_end_s == (48 + 2 + 24) * DT + 3600.0
+    assert _thruster_policy(failure_horizon_days=None).n_horizon_failed is None  # null: horizon_days
+    assert _thruster_policy(failure_horizon_days=0.1).n_horizon_failed is None   # not longer: never used
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="failure_horizon_days"):
+            _thruster_policy(failure_horizon_days=bad)
+
+
+def test_every_plan_after_a_failure_uses_the_failure_horizon_with_a_zero_bound(monkeypatch):
+    pol = _thruster_policy()
+    calls, bounds = [], []
+
+    def fake_solver(n):
+        def solve(lon, lat, rad, dv_max):
+            assert lon.shape == (n,) and np.shape(dv_max)[-1] == 4  # the free errors of its own horizon
+            calls.append(n)
+            bounds.append(np.asarray(dv_max, dtype=float))
+            return np.zeros((n, 4)), {"status": "Solved"}
+        return solve
+
+    monkeypatch.setattr(pol.planner, "solve", fake_solver(12))
+    obs = np.zeros(OBS_DIM)
+    rec = pol.plan(obs, 0.0, 4000.0, np.ones(4, dtype=bool))
+    assert calls == [12] and "horizon_steps" not in rec and pol._planner_failed is None  # built on first use only
+    pol._planner_failed = ConvexPlanner(24, *pol._planner_args, thruster_dirs=pol._thruster_dirs)
+    monkeypatch.setattr(pol._planner_failed, "solve", fake_solver(24))
+    rec = pol.plan(obs, 0.0, 4000.0, np.array([True, False, True, True]))
+    assert calls[1:] == [24] and rec["horizon_steps"] == 24 and rec["dv"].shape == (24, 4)
+    assert bounds[-1][1] == 0.0 and np.all(bounds[-1][[0, 2, 3]] > 0.0)

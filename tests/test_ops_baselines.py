@@ -101,6 +101,32 @@ def test_a_coasting_row_ignores_the_held_fix():
         f.update(obs, state, np.array([-1, 0]))
 
 
+def test_an_outage_coasts_on_the_day_mean_bias_and_the_mpc_holds_the_window():
+    """GeoSK-Ops-v0 with a fix every 2nd step and a 3-day outage: the filter coasts on its bias's day mean, so its
+    along-track error grows by the unmodelled periodic forces only (~3 km a day, measured 8.5 km after 3 days); on
+    the bias's latest value, which swings by ~5e-7 m/s² around each firing, it grew as 1.5·b·t² to 112 km and the
+    MPC left the window (0.123°). The truth is the env's own deviation from the station point."""
+    cfg = GeoSKConfig(episode_days=6.0, terminate_on_exit=False).with_overrides(
+        **GEOSK_OPS_V0, navigation={"fix_every": 2, "outages": [[2.0, 5.0]]})
+    r = resolve_policy("mpc", cfg)
+    env = GeoSKEnv(r.env_config)
+    obs, info = env.reset(seed=0)
+    r.policy.reset()
+    state, err_s, lon = None, [], []
+    for k in range(env.engine.max_steps):
+        a, state = r.policy.predict(obs, state=state)
+        if k > 0:  # the estimate at this step's start against the truth the previous step ended at
+            err_s.append(abs(np.asarray(state).reshape(-1)[1] - info["rsw_deviation_m"][1]))
+        obs, _, _, _, info = env.step(a)
+        lon.append(abs(info["lon_err_deg"]))
+        assert not info["outside_window"], f"left the window at step {k}"
+    steps_per_day = int(DAY / cfg.control_interval_s)
+    in_outage = np.array(err_s[2 * steps_per_day - 1:5 * steps_per_day - 1])
+    assert in_outage.max() < 15e3, in_outage.max()
+    assert np.array(err_s[-steps_per_day:]).max() < 1e3  # fixes again: back to the fix's accuracy
+    assert max(lon) < 0.06
+
+
 # -- the MPC on the thrusters under the operations options ---------------------------------------------------
 def test_the_mpc_commands_only_firings_the_rules_accept_and_holds_the_window():
     cfg = GeoSKConfig(episode_days=6.0, terminate_on_exit=False).with_overrides(

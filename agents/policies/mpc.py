@@ -73,7 +73,9 @@ station, window, force model, control interval) is taken from the env config: no
 With the operations track's ``thrusters`` the decision is each thruster's Δv (a linear programme), and the other
 options enter as docs/operations.md ("Baselines on the thrusters") describes: firing rules by rounding the
 programme's on-times (:meth:`MPCPolicy._round_firings`), the shadow ahead as zero bounds
-(:meth:`MPCPolicy.firing_window`), announced failures as zero bounds with a re-plan.
+(:meth:`MPCPolicy.firing_window`), announced failures as zero bounds with a re-plan, and every plan after a
+failure made over ``failure_horizon_days`` (2): the diagonal pair left fires at alternate nodes, and its along-track
+pushes cancel only over more than a day.
 
 Per-row policy state: step index k, steps since the last plan, an "initialized" flag, then the Δv of the next
 2 × (``replan_hours`` / Δt) intervals of the current plan (station RSW, m/s; the second half is the fallback;
@@ -125,6 +127,8 @@ class MPCConfig(ConfigIO):
     """Settings of :class:`MPCPolicy` (``configs/mpc.yaml``; unknown keys raise ValueError naming them)."""
 
     horizon_days: float = 1.0        # prediction/control horizon (= configs/mpc.yaml)
+    failure_horizon_days: float | None = 2.0  # thrusters: the horizon of every plan after an announced failure
+                                              # (None: horizon_days)
     replan_hours: float = 3.0        # time between two plannings (rounded to whole control intervals, ≥ 1)
     target_fraction: float = 0.5     # error target as a fraction of the env window half-widths (0.5: ±0.05°)
     lon_target_fraction: float | None = None  # per-axis overrides of target_fraction (None: target_fraction), e.g.
@@ -146,7 +150,7 @@ class MPCConfig(ConfigIO):
                      "planning_atol_m", "solver_tol"):
             s(self, name, check_number(f"MPC {name}", getattr(self, name), positive=True))
         s(self, "nav_margin_deg", check_number("MPC nav_margin_deg", self.nav_margin_deg, nonnegative=True))
-        for name in ("lon_target_fraction", "lat_target_fraction"):
+        for name in ("lon_target_fraction", "lat_target_fraction", "failure_horizon_days"):
             if getattr(self, name) is not None:
                 s(self, name, check_number(f"MPC {name}", getattr(self, name), positive=True))
         for name in ("target_fraction", "lon_target_fraction", "lat_target_fraction"):
@@ -548,16 +552,24 @@ class MPCPolicy(Policy):
         fm = cfg.planning_force_model
         fm = c.force_model_resolved if fm is None else (FORCE_MODEL_PRESETS[fm] if isinstance(fm, str) else fm)
         n_steps = c.steps_per_episode if max_episode_steps is None else int(max_episode_steps)
-        self.span_end_s = (n_steps + 2 + self.n_horizon) * self.dt_s + 3600.0
+        # with thrusters, every plan after an announced failure looks further ahead (failure_horizon_days): the
+        # diagonal pair a failure leaves corrects the inclination at alternate nodes, its along-track pushes
+        # cancelling over more than a day, which a one-day plan does not see
+        fh = cfg.horizon_days if cfg.failure_horizon_days is None else cfg.failure_horizon_days
+        n_fail = max(1, int(round(fh * DAY_S / self.dt_s)))
+        self.n_horizon_failed = n_fail if (self.units and n_fail > self.n_horizon) else None
+        longest = max(self.n_horizon, self.n_horizon_failed or 0)
+        self.span_end_s = (n_steps + 2 + longest) * self.dt_s + 3600.0
         integ = replace(c.integrator, rtol=min(cfg.planning_rtol, 1e-6), atol_position_m=cfg.planning_atol_m,
                         atol_velocity_mps=cfg.planning_atol_m * 1e-4)
         self.prop = Propagator(c.epoch, (0.0, self.span_end_s), fm, c.spacecraft_model, integ)
         self.station = StationPoint(c.station_lon_deg, c.station_lat_deg, c.station_radius_m)
         self._r_itrf = np.ascontiguousarray(self.station.r_itrf_m)
-        self.planner = ConvexPlanner(self.n_horizon, self.dt_s, r0 * math.radians(lon_t), r0 * math.radians(lat_t),
-                                     rad_max, cfg.slack_weight, cfg.solver_max_iter, cfg.solver_tol,
-                                     cfg.solver_refine_max_iter,
-                                     thruster_dirs=np.array([u.unit for u in self.units]) if self.units else None)
+        self._planner_args = (self.dt_s, r0 * math.radians(lon_t), r0 * math.radians(lat_t), rad_max,
+                              cfg.slack_weight, cfg.solver_max_iter, cfg.solver_tol, cfg.solver_refine_max_iter)
+        self._thruster_dirs = np.array([u.unit for u in self.units]) if self.units else None
+        self.planner = ConvexPlanner(self.n_horizon, *self._planner_args, thruster_dirs=self._thruster_dirs)
+        self._planner_failed: ConvexPlanner | None = None  # built at the first plan after a failure
         self.unit_thrust_n = np.array([u.thrust_n for u in self.units])
         # eclipse_no_fire: the shadow ahead, from the station's path (within ~40 km of the satellite: < 15 s of
         # contact time) and the Sun (ERFA), on a grid of ECLIPSE_GRID_S
@@ -575,10 +587,11 @@ class MPCPolicy(Policy):
         """(EME2000 state (6,) rebuilt from obs[0:6], station RSW basis (3, 3) at t)."""
         return absolute_state(self.station_state(t_s)[0], self.relative_state(obs_row.reshape(1, -1))[0])
 
-    def free_errors(self, x: np.ndarray, t_s: float, mass_kg: float) -> np.ndarray:
-        """Free-motion deviation (N, 3) [m, station RSW at each t_k] at the ends of the next N intervals, and the
-        corresponding longitude/latitude errors as r₀·angle [m] in columns S, W (radial R kept in metres)."""
-        n = self.n_horizon
+    def free_errors(self, x: np.ndarray, t_s: float, mass_kg: float, n: int | None = None) -> np.ndarray:
+        """Free-motion deviation (N, 3) [m, station RSW at each t_k] at the ends of the next N intervals (N: the
+        horizon's), and the corresponding longitude/latitude errors as r₀·angle [m] in columns S, W (radial R
+        kept in metres)."""
+        n = self.n_horizon if n is None else int(n)
         t_out = t_s + self.dt_s * np.arange(1, n + 1)
         y0 = np.concatenate([x, [mass_kg]]).reshape(1, 7)
         out, _ = self.prop.propagate_batch(y0, np.array([t_s]), np.array([t_out[-1]]), t_out=t_out.reshape(1, -1))
@@ -619,20 +632,33 @@ class MPCPolicy(Policy):
     def plan(self, obs_row: np.ndarray, t_s: float, mass_kg: float,
              working: np.ndarray | None = None) -> dict[str, Any]:
         """One planning at t: the Δv (N, 3) [m/s, station RSW] of the horizon (with thrusters: each thruster's
-        Δv (N, K), zero for those not ``working``), or None (solver failure)."""
+        Δv (N, K), zero for those not ``working``, over ``failure_horizon_days`` once one is not), or None (solver
+        failure)."""
+        failed = working is not None and self.n_horizon_failed is not None and not np.all(working)
+        return self._plan_over(obs_row, t_s, mass_kg, working, failed)
+
+    def _plan_over(self, obs_row: np.ndarray, t_s: float, mass_kg: float, working: np.ndarray | None,
+                   failed: bool) -> dict[str, Any]:
         rec: dict[str, Any] = {"t_s": t_s}
-        if t_s + self.n_horizon * self.dt_s > self.span_end_s:
+        planner, n = self.planner, self.n_horizon
+        if failed:
+            if self._planner_failed is None:
+                self._planner_failed = ConvexPlanner(self.n_horizon_failed, *self._planner_args,
+                                                     thruster_dirs=self._thruster_dirs)
+            planner, n = self._planner_failed, self.n_horizon_failed
+            rec["horizon_steps"] = n
+        if t_s + n * self.dt_s > self.span_end_s:
             rec["status"] = "beyond_span"
             rec["dv"] = None
             return rec
         x, _ = self.state_eme2000(obs_row, t_s)
-        free = self.free_errors(x, t_s, mass_kg)
+        free = self.free_errors(x, t_s, mass_kg, n)
         dv_max = (self.unit_thrust_n if self.units else self.thrust_n) / mass_kg * self.dt_s
         if working is not None:
             dv_max = dv_max * working
         if self.units and self.no_fire is not None:  # the eclipses ahead: each interval's firing time
-            dv_max = np.outer(self.firing_window(t_s + self.dt_s * np.arange(self.n_horizon)), dv_max)
-        dv, info = self.planner.solve(free[:, 1], free[:, 2], free[:, 0], dv_max)
+            dv_max = np.outer(self.firing_window(t_s + self.dt_s * np.arange(n)), dv_max)
+        dv, info = planner.solve(free[:, 1], free[:, 2], free[:, 0], dv_max)
         rec.update(info)
         rec["dv"] = dv
         return rec

@@ -30,7 +30,9 @@ acceleration-bias state for what the model leaves out. Between two fixes it is d
 
 The gain is the steady-state Kalman gain of the env's GPS sigmas (floored at 1 m and 1 mm/s, so that a noise-free
 env does not make it singular) and of a white-acceleration process noise plus a bias random walk
-(:class:`NavConfig`). The first fix of an episode initializes the state (bias 0). In the ``throttle``/``RSW`` case
+(:class:`NavConfig`). The first fix of an episode initializes the state (bias 0). With the ``navigation`` option
+:class:`NavFilteredPolicy` coasts on held fixes, and in an outage (no fix for ``fix_every`` steps or more) on the
+day mean of the bias estimate (BIAS_MEAN_TIME_S), which holds what the model leaves out better than its latest value. In the ``throttle``/``RSW`` case
 (what the RL agents were trained with) the arithmetic is exactly that of the original ``agents.rl`` filter.
 
 :class:`NavFilteredPolicy` — runs the filter on each raw observation and hands the wrapped policy an observation in
@@ -78,6 +80,7 @@ if ((_nav_nb.FIX_DR, _nav_nb.FIX_DV, _nav_nb.PROPELLANT, _nav_nb.PREV_ACTION, _n
 PULSE_MIN_S = 1e-3          # the env's shortest pulse (engine.step_batch_nb)
 _NO_TIDES = np.zeros((0, 3))  # the compiled step's tide table when the natural acceleration is off
 ACTION_ON = 1e-9            # the env thrusts only above this action norm
+BIAS_MEAN_TIME_S = SECONDS_PER_DAY  # the time constant of the bias's running mean that an outage coasts on
 # what the filter and the wrapped policy must agree on (the meaning of an action and of an observation)
 MATCHING_ENV_KEYS = ("action_mode", "action_frame", "control_interval_s", "spacecraft", "station_lon_deg",
                      "station_lat_deg", "station_radius_m", "window", "epoch")
@@ -390,7 +393,8 @@ class NavFilteredPolicy(Policy):
     ``NavFilteredPolicy(policy, env_config=None, obs_config=None)``: the wrapped policy, the env config it runs in
     (default: the policy's) and the filter settings (:class:`NavConfig`, a mapping of its keys, or the RL
     ``ObsConfig``; default NavConfig()). Per-row state: the filter's (N, 11; the first 9 columns are the filtered
-    estimate) then the wrapped policy's. Attributes the wrapper lacks are the wrapped policy's (e.g. the TPM's
+    estimate), with the ``navigation`` option the steps since the last fix and the bias's day mean (R, S, W) [m/s²],
+    then the wrapped policy's. Attributes the wrapper lacks are the wrapped policy's (e.g. the TPM's
     ``plans`` and ``burns()``).
     """
 
@@ -417,6 +421,10 @@ class NavFilteredPolicy(Policy):
 
         extra = obs_extra_names(self.env_config)
         self._age_col = extra.index("fix_age_days") if "fix_age_days" in extra else None
+        # a fix later than the scenario's fix_every is an outage: the filter then coasts on its day-mean bias
+        nav = self.env_config.navigation
+        self._fix_every = 1 if nav is None else nav.fix_every
+        self._slow_weight = min(1.0, self._fix_every * self.dt_s / BIAS_MEAN_TIME_S)
 
     def __getattr__(self, name: str) -> Any:
         policy = self.__dict__.get("policy")
@@ -429,7 +437,8 @@ class NavFilteredPolicy(Policy):
         self.policy.reset()
 
     def initial_state(self, n: int) -> np.ndarray:
-        since = [np.zeros((n, 1))] if self._age_col is not None else []  # steps since the last fix
+        # with navigation: the steps since the last fix, then the day-mean bias (R, S, W) [m/s²]
+        since = [np.zeros((n, 1 + 3))] if self._age_col is not None else []
         return np.concatenate([self.filter.initial_state(n), *since, self.policy.initial_state(n)], axis=1)
 
     def filtered_observation(self, obs: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -453,19 +462,31 @@ class NavFilteredPolicy(Policy):
         # pass on to the wrapped policy after the filtered 19
         obs19, extras = obs[:, :OBS_DIM], obs[:, OBS_DIM:]
         coast = None
-        if self._age_col is not None:  # the steps since the last fix (a state column after the filter's)
-            since = state[:, nf] + 1.0
+        filter_in = state[:, :nf]
+        if self._age_col is not None:  # the steps since the last fix and the day-mean bias (state columns after
+            since = state[:, nf] + 1.0  # the filter's)
             fresh = extras[:, self._age_col] <= 0.0
+            slow = state[:, nf + 1:nf + 4].copy()
             coast = np.where(fresh, since, 0.0).astype(np.int64)
+            # an outage (no fix for fix_every steps or more): coast on the bias's day mean, not on its latest value.
+            # The latest swings by ~5e-7 m/s² within a day around each firing (the thrusters' on-times are filtered
+            # as one pulse), which coasting turns into along-track errors of 1.5·b·t² (5 km after a day, 90 km
+            # after four); its mean over a day holds what the model leaves out
+            outage = ~fresh & (since >= self._fix_every)
+            if np.any(outage):
+                filter_in = filter_in.copy()
+                filter_in[outage, 6:9] = slow[outage]
             since = np.where(fresh, 0.0, since)
-            nf_all = nf + 1
+            nf_all = nf + 4
         else:
             nf_all = nf
-        z, filter_state = self.filter.update(obs19, state[:, :nf], coast)
+        z, filter_state = self.filter.update(obs19, filter_in, coast)
+        if coast is not None:  # the day mean follows the bias at each new fix (exponential, BIAS_MEAN_TIME_S)
+            slow[fresh] += self._slow_weight * (z[fresh, 6:9] - slow[fresh])
         filtered = self.filtered_observation(obs19, z)
         if extras.shape[1] and self.policy.obs_dim > OBS_DIM:  # a policy planning on GeoSK-v0's 19 gets those only
             filtered = np.concatenate([filtered, extras], axis=1)
         actions, policy_state = self.policy.predict(filtered, state=state[:, nf_all:])
         policy_state = np.asarray(policy_state, dtype=float).reshape(obs.shape[0], -1)
-        mine = [filter_state] if coast is None else [filter_state, since[:, None]]
+        mine = [filter_state] if coast is None else [filter_state, since[:, None], slow]
         return actions, np.concatenate([*mine, policy_state], axis=1)
