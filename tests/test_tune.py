@@ -93,7 +93,8 @@ def test_spec_is_validated_at_every_bound():
 
 def test_smoke_sweep_writes_results_best_yaml_and_run_folders_then_restores(tmp_path, capsys):
     out = tmp_path / "sweep"
-    assert main(["--smoke", "--out", str(out), "--quiet", "--num-cpus", "2"]) == 0
+    # one evaluation a trial (1024 steps, the smoke eval_freq) is all the table needs
+    assert main(["--smoke", "--out", str(out), "--quiet", "--num-cpus", "2", "--set", "train.total_timesteps=1024"]) == 0
     rows = list(csv.DictReader(open(out / "results.csv")))
     assert len(rows) == 2
     for r in rows:
@@ -118,7 +119,7 @@ def test_smoke_sweep_writes_results_best_yaml_and_run_folders_then_restores(tmp_
 def test_seeds_trains_one_config_with_each_seed(tmp_path, capsys):
     out = tmp_path / "seeds"
     assert main(["--seeds", "3-4", "--config", "ppo.yaml", "--smoke", "--out", str(out), "--quiet",
-                 "--num-cpus", "2"]) == 0
+                 "--num-cpus", "2", "--set", "train.total_timesteps=1024"]) == 0
     rows = list(csv.DictReader(open(out / "results.csv")))
     assert sorted(int(r["train.seed"]) for r in rows) == [3, 4]
     for r in rows:
@@ -132,8 +133,9 @@ def test_seeds_trains_one_config_with_each_seed(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_interrupted_sweep_resumes_and_finishes(tmp_path):
-    """Ctrl-C (SIGINT) during a 3-trial sweep run one at a time: exit 130 with the rest left for --resume, which
-    finishes every trial (a trial in flight continues its run folder's checkpoint)."""
+    """Ctrl-C (SIGINT) during a 2-trial sweep run one at a time: exit 130 with the rest left for --resume, which
+    finishes every trial (a trial in flight continues its run folder's checkpoint). 3072 steps a trial: the signal
+    comes at the first one's first evaluation (1024), well before its end."""
     import os
     import signal
     import subprocess
@@ -143,8 +145,8 @@ def test_interrupted_sweep_resumes_and_finishes(tmp_path):
 
     repo = Path(__file__).resolve().parents[1]
     out = tmp_path / "sweep"
-    cmd = [sys.executable, str(repo / "tune.py"), "--smoke", "--num-samples", "3", "--max-concurrent", "1",
-           "--num-cpus", "2", "--quiet", "--set", "train.total_timesteps=4096"]
+    cmd = [sys.executable, str(repo / "tune.py"), "--smoke", "--num-samples", "2", "--max-concurrent", "1",
+           "--num-cpus", "2", "--quiet", "--set", "train.total_timesteps=3072"]
     env = dict(os.environ, PYTHONPATH=str(repo))
     proc = subprocess.Popen(cmd + ["--out", str(out)], cwd=repo, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, preexec_fn=as_at_a_terminal)
@@ -159,7 +161,7 @@ def test_interrupted_sweep_resumes_and_finishes(tmp_path):
                           cwd=repo, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     rows = list(csv.DictReader(open(out / "results.csv")))
-    assert len(rows) == 3 and all(r["status"] in ("complete", "stopped") for r in rows), rows
+    assert len(rows) == 2 and all(r["status"] in ("complete", "stopped") for r in rows), rows
     assert all(math.isfinite(float(r["best_score"])) for r in rows)
 
 
