@@ -21,16 +21,25 @@ from .engine import Engine, real_array
 from .env import action_space, observation_space, resolve_config
 
 
+def positive_int_from_env(name: str) -> int | None:
+    """The environment variable ``name`` as a positive integer, None when unset or blank; ValueError naming the
+    variable and its value otherwise (``GEOSK_NUM_THREADS`` here, ``GEOSK_WORKERS`` for evaluate.py)."""
+    value = os.environ.get(name, "").strip()
+    if not value:
+        return None
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return n
+
+
 def default_threads() -> int:
     """Threads for a batched step: ``GEOSK_NUM_THREADS`` if set, else the CPUs this process may use."""
-    value = os.environ.get("GEOSK_NUM_THREADS", "").strip()
-    if value:
-        try:
-            n = int(value)
-        except ValueError:
-            n = 0
-        if n < 1:
-            raise ValueError(f"GEOSK_NUM_THREADS must be a positive integer, got {value!r}")
+    n = positive_int_from_env("GEOSK_NUM_THREADS")
+    if n is not None:
         return n
     try:
         return max(len(os.sched_getaffinity(0)), 1)

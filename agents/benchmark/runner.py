@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from geosk_env.config import GeoSKConfig
+from geosk_env.vector import positive_int_from_env
 
 from .episodes import DAY_S
 from .jobs import check_unique, run_job
@@ -34,16 +35,8 @@ def progress_line(label: str, row: dict[str, Any]) -> str:
 def default_workers() -> int:
     """Worker processes of ``evaluate.py`` without ``--workers``: ``GEOSK_WORKERS`` if set (a positive integer;
     the test suite sets 1, since each spawned worker imports the stack anew), else min(2, cores)."""
-    value = os.environ.get("GEOSK_WORKERS", "").strip()
-    if not value:
-        return min(2, os.cpu_count() or 1)
-    try:
-        n = int(value)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise ValueError(f"GEOSK_WORKERS must be a positive integer, got {value!r}")
-    return n
+    n = positive_int_from_env("GEOSK_WORKERS")
+    return min(2, os.cpu_count() or 1) if n is None else n
 
 
 def _call(task: tuple) -> tuple[Any, Any]:
