@@ -101,6 +101,50 @@ def test_a_coasting_row_ignores_the_held_fix():
         f.update(obs, state, np.array([-1, 0]))
 
 
+def test_the_filter_gets_the_day_mean_bias_from_the_first_outage_step_only():
+    """Which bias the filter coasts on, step by step (a fix every 2nd step, an outage of 6 h): its own on a fresh fix
+    and on a regular held step (fewer than fix_every steps since the fix), the day mean from the first step that
+    is fix_every steps after the last fix; the day mean follows each fresh fix's bias by fix_every·Δt / 1 day."""
+    from agents.policies.nav import BIAS_MEAN_TIME_S, NavFilteredPolicy
+    from agents.policies.zero import ZeroPolicy
+
+    cfg = GeoSKConfig(episode_days=1.0, navigation={"fix_every": 2, "outages": [[0.25, 0.5]]})
+    pol = NavFilteredPolicy(ZeroPolicy(cfg), cfg)
+    nf = pol.filter.STATE_DIM
+    seen = []
+    update = pol.filter.update
+
+    def spy(obs, state, coast=None):
+        z, new = update(obs, state, coast)
+        seen.append((state[0, 6:9].copy(), z[0, 6:9].copy()))
+        return z, new
+
+    pol.filter.update = spy
+    env = GeoSKEnv(cfg)
+    obs, _ = env.reset(seed=0)
+    state = pol.initial_state(1)
+    kinds = set()
+    w = 2 * cfg.control_interval_s / BIAS_MEAN_TIME_S
+    for k in range(env.engine.max_steps):
+        prev = state.copy()
+        _, state = pol.predict(obs.reshape(1, -1), state=state)
+        handed, z_bias = seen[-1]
+        fresh = obs[-1] <= 0.0  # fix_age_days, the last observation entry
+        since = prev[0, nf] + 1.0
+        slow = prev[0, nf + 1:nf + 4]
+        if not fresh and since >= 2:
+            kinds.add("outage")
+            assert np.array_equal(handed, slow), k
+            assert np.array_equal(state[0, nf + 1:nf + 4], slow), k  # no fix: the day mean holds
+        else:
+            kinds.add("fresh" if fresh else "held")
+            assert np.array_equal(handed, prev[0, 6:9]), k
+            want = slow + w * (z_bias - slow) if fresh else slow
+            assert np.allclose(state[0, nf + 1:nf + 4], want, rtol=0, atol=1e-20), k
+        obs, *_ = env.step(np.zeros(3))
+    assert kinds == {"fresh", "held", "outage"}
+
+
 def test_an_outage_coasts_on_the_day_mean_bias_and_the_mpc_holds_the_window():
     """GeoSK-Ops-v0 with a fix every 2nd step and a 3-day outage: the filter coasts on its bias's day mean, so its
     along-track error grows by the unmodelled periodic forces only (~3 km a day, measured 8.5 km after 3 days); on
