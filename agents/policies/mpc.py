@@ -635,10 +635,6 @@ class MPCPolicy(Policy):
         Δv (N, K), zero for those not ``working``, over ``failure_horizon_days`` once one is not), or None (solver
         failure)."""
         failed = working is not None and self.n_horizon_failed is not None and not np.all(working)
-        return self._plan_over(obs_row, t_s, mass_kg, working, failed)
-
-    def _plan_over(self, obs_row: np.ndarray, t_s: float, mass_kg: float, working: np.ndarray | None,
-                   failed: bool) -> dict[str, Any]:
         rec: dict[str, Any] = {"t_s": t_s}
         planner, n = self.planner, self.n_horizon
         if failed:

@@ -32,8 +32,9 @@ The gain is the steady-state Kalman gain of the env's GPS sigmas (floored at 1 m
 env does not make it singular) and of a white-acceleration process noise plus a bias random walk
 (:class:`NavConfig`). The first fix of an episode initializes the state (bias 0). With the ``navigation`` option
 :class:`NavFilteredPolicy` coasts on held fixes, and in an outage (no fix for ``fix_every`` steps or more) on the
-day mean of the bias estimate (BIAS_MEAN_TIME_S), which holds what the model leaves out better than its latest value. In the ``throttle``/``RSW`` case
-(what the RL agents were trained with) the arithmetic is exactly that of the original ``agents.rl`` filter.
+day mean of the bias estimate (BIAS_MEAN_TIME_S), which holds what the model leaves out better than its latest
+value. In the ``throttle``/``RSW`` case (what the RL agents were trained with) the arithmetic is exactly that of
+the original ``agents.rl`` filter.
 
 :class:`NavFilteredPolicy` — runs the filter on each raw observation and hands the wrapped policy an observation in
 the env's own format (obs[OBS_FIX_DR] the filtered position, obs[OBS_FIX_DV] the filtered INERTIAL velocity
